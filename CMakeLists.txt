@@ -1,0 +1,74 @@
+cmake_minimum_required(VERSION 3.25)
+project(jamdem VERSION 0.1.0 LANGUAGES C CXX)  # C: FindHDF5 probes with a C compiler
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(JAMDEM_NATIVE "Compile for this machine's vector instructions (-march=native)" ON)
+option(JAMDEM_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(JAMDEM_BUILD_BENCH "Build the Google Benchmark kernels" ON)
+
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(tomlplusplus REQUIRED)
+find_package(CLI11 REQUIRED)
+
+# -fno-math-errno lets GCC inline sqrt (and so vectorise the force loop);
+# nothing here reads errno. -ffp-contract=off: a vector loop and its scalar
+# remainder must round alike. No -ffast-math: it would let the compiler reorder
+# sums, and results must not depend on how the compiler felt that day.
+add_compile_options(-Wall -Wextra -fno-math-errno -ffp-contract=off)
+if(JAMDEM_NATIVE)
+  add_compile_options(-march=native)
+endif()
+
+# The engine's revision goes into every output file's attributes.
+execute_process(COMMAND git describe --always --dirty --abbrev=12
+                WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
+                OUTPUT_VARIABLE JAMDEM_REVISION OUTPUT_STRIP_TRAILING_WHITESPACE
+                ERROR_QUIET)
+if(NOT JAMDEM_REVISION)
+  set(JAMDEM_REVISION "unknown")
+endif()
+configure_file(src/revision.hpp.in ${CMAKE_BINARY_DIR}/generated/revision.hpp @ONLY)
+
+add_library(jamdem_kernels STATIC
+  kernels/cells.cpp
+  kernels/neighbours.cpp
+  kernels/contact_forces.cpp
+  kernels/integrate.cpp)
+target_include_directories(jamdem_kernels PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(jamdem_kernels PUBLIC OpenMP::OpenMP_CXX)
+
+add_library(jamdem_core STATIC
+  src/material.cpp
+  src/profile.cpp
+  src/prepare.cpp
+  src/engine.cpp
+  src/observables.cpp
+  src/rattlers.cpp
+  src/h5.cpp
+  src/series_writer.cpp
+  src/run_directory.cpp
+  src/campaign.cpp)
+target_include_directories(jamdem_core PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated
+                                              ${HDF5_INCLUDE_DIRS})
+target_link_libraries(jamdem_core PUBLIC jamdem_kernels Eigen3::Eigen tomlplusplus::tomlplusplus
+                                         ${HDF5_C_LIBRARIES})
+
+add_executable(jamdem src/main.cpp)
+target_link_libraries(jamdem PRIVATE jamdem_core CLI11::CLI11)
+target_compile_definitions(jamdem PRIVATE JAMDEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+
+if(JAMDEM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(JAMDEM_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

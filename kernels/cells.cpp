@@ -1,0 +1,61 @@
+#include "kernels/cells.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace jamdem {
+
+int CellGrid::cells_per_axis(double L, double range) {
+  return std::max(1, static_cast<int>(std::floor(L / range)));
+}
+
+static std::uint32_t spread_bits(std::uint32_t v) {
+  v &= 0x3ff;
+  v = (v | (v << 16)) & 0x030000ff;
+  v = (v | (v << 8)) & 0x0300f00f;
+  v = (v | (v << 4)) & 0x030c30c3;
+  v = (v | (v << 2)) & 0x09249249;
+  return v;
+}
+
+std::uint32_t morton_key(std::uint32_t x, std::uint32_t y, std::uint32_t z) {
+  return spread_bits(x) | (spread_bits(y) << 1) | (spread_bits(z) << 2);
+}
+
+void CellGrid::resize(int cells) {
+  if (cells == n) return;
+  n = cells;
+  const std::size_t count = static_cast<std::size_t>(n) * n * n;
+  std::vector<std::uint32_t> by_key(count);
+  std::iota(by_key.begin(), by_key.end(), 0u);
+  auto key = [this](std::uint32_t c) {
+    return morton_key(c % n, (c / n) % n, c / (static_cast<std::uint32_t>(n) * n));
+  };
+  std::sort(by_key.begin(), by_key.end(),
+            [&](std::uint32_t a, std::uint32_t b) { return key(a) < key(b); });
+  morton_rank.assign(count, 0);
+  for (std::size_t r = 0; r < count; ++r) morton_rank[by_key[r]] = static_cast<std::uint32_t>(r);
+  cell_start.assign(count + 1, 0);
+}
+
+std::vector<std::uint32_t> morton_order(const Particles& p, const CellGrid& grid) {
+  const std::size_t n = p.size();
+  std::vector<std::uint64_t> keys(n);
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i)
+    keys[i] = (std::uint64_t{grid.rank_of(p.sx[i], p.sy[i], p.sz[i])} << 32) | p.id[i];
+  std::vector<std::uint32_t> order(n);
+  std::iota(order.begin(), order.end(), 0u);
+  std::sort(order.begin(), order.end(),
+            [&](std::uint32_t a, std::uint32_t b) { return keys[a] < keys[b]; });
+  return order;
+}
+
+void fill_cell_starts(const Particles& p, CellGrid& grid) {
+  std::fill(grid.cell_start.begin(), grid.cell_start.end(), 0u);
+  for (std::size_t i = 0; i < p.size(); ++i) ++grid.cell_start[grid.rank_of(p.sx[i], p.sy[i], p.sz[i]) + 1];
+  std::partial_sum(grid.cell_start.begin(), grid.cell_start.end(), grid.cell_start.begin());
+}
+
+}  // namespace jamdem

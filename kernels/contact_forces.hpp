@@ -1,0 +1,45 @@
+#pragma once
+// Linear spring-dashpot normal contact forces between frictionless spheres
+// (SPEC section 3): F_ij = (k_n delta - gamma_n v_n) n, n = (x_i - x_j) / r,
+// for delta = (d_i + d_j)/2 - r > 0. Nothing clamps the force at the end of a
+// collision.
+//
+// Velocities in the dashpot are the half-step non-affine velocities
+// v(t - dt/2) = L ds / dt, the only ones known before the positions move.
+// The lag shifts the contact's effective stiffness by a factor 1 + eta dt
+// (eta = gamma_n / 2 m_12): 0.3 % at dt = t_c/50 for the paper's material,
+// and it vanishes linearly with dt (tests/test_two_spheres.cpp measures it).
+//
+// At output steps the same pass also records what the observables need, so
+// the stress and contact network cannot drift from the forces.
+#include <cstdint>
+#include <vector>
+
+#include "kernels/neighbours.hpp"
+#include "kernels/particles.hpp"
+
+namespace jamdem {
+
+struct ContactLaw {
+  double stiffness = 0;  // k_n, force per overlap
+  double viscosity = 0;  // gamma_n, force per normal relative velocity
+};
+
+// Per-particle sums over the particle's contacts (each contact is seen by
+// both its particles: pair quantities are halved so that plain sums over
+// particles give totals).
+struct ContactMeasurements {
+  AlignedVector<double> virial[6];  // xx yy zz xy xz yz of (1/2) f_ij (x) r_ij
+  AlignedVector<double> energy;     // (1/2) of (1/2) k delta^2
+  AlignedVector<double> overlap_sum;
+  AlignedVector<double> overlap_max;
+  AlignedVector<std::uint32_t> contacts;
+  std::vector<std::uint8_t> in_contact;  // per neighbour-list entry
+
+  void resize(std::size_t particles, std::size_t entries);
+};
+
+void compute_contact_forces(Particles& p, const NeighbourList& list, const ContactLaw& law,
+                            double L, double dt, ContactMeasurements* measure = nullptr);
+
+}  // namespace jamdem

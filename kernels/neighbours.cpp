@@ -1,0 +1,104 @@
+#include "kernels/neighbours.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+#include <string>
+
+namespace jamdem {
+
+double NeighbourList::displacement_margin(double L) const {
+  const double lambda = L / box_at_build;
+  const double sigma = lambda < 1 ? sigma_max : sigma_min;
+  return lambda * skin + (lambda - 1) * sigma;
+}
+
+namespace {
+
+// Is j within the list range of i?
+inline bool within_range(const Particles& p, std::size_t i, std::size_t j, double L, double skin) {
+  const double dx = minimum_image(p.sx[i] - p.sx[j]);
+  const double dy = minimum_image(p.sy[i] - p.sy[j]);
+  const double dz = minimum_image(p.sz[i] - p.sz[j]);
+  const double range = 0.5 * (p.diameter[i] + p.diameter[j]) + skin;
+  return L * L * (dx * dx + dy * dy + dz * dz) < range * range;
+}
+
+// Visit, in a fixed order, every candidate j of particle i.
+template <class Visit>
+void for_each_candidate(const Particles& p, const CellGrid& grid, std::size_t i, Visit&& visit) {
+  const std::size_t n = p.size();
+  if (grid.n < 3) {
+    for (std::size_t j = 0; j < n; ++j)
+      if (j != i) visit(j);
+    return;
+  }
+  const int g = grid.n;
+  const int cx = grid.cell_of(p.sx[i]), cy = grid.cell_of(p.sy[i]), cz = grid.cell_of(p.sz[i]);
+  for (int dz = -1; dz <= 1; ++dz)
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int x = (cx + dx + g) % g, y = (cy + dy + g) % g, z = (cz + dz + g) % g;
+        const std::uint32_t r = grid.morton_rank[(static_cast<std::size_t>(z) * g + y) * g + x];
+        for (std::uint32_t j = grid.cell_start[r]; j < grid.cell_start[r + 1]; ++j)
+          if (j != i) visit(j);
+      }
+}
+
+}  // namespace
+
+void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, NeighbourList& list) {
+  const std::size_t n = p.size();
+  const auto [dmin, dmax] = std::minmax_element(p.diameter.begin(), p.diameter.end());
+  list.sigma_min = *dmin;
+  list.sigma_max = *dmax;
+  list.skin = skin;
+  const double range = list.sigma_max + skin;
+  if (L < 2 * range)
+    throw std::runtime_error("box side " + std::to_string(L) +
+                             " is below twice the interaction range " + std::to_string(range) +
+                             ": the minimum image would miss contacts; use more particles or a smaller skin");
+
+  grid.resize(CellGrid::cells_per_axis(L, range));
+  p.permute(morton_order(p, grid));
+  fill_cell_starts(p, grid);
+
+  list.offset.assign(n + 1, 0);
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint32_t count = 0;
+    for_each_candidate(p, grid, i, [&](std::size_t j) { count += within_range(p, i, j, L, skin); });
+    list.offset[i + 1] = count;
+  }
+  std::partial_sum(list.offset.begin(), list.offset.end(), list.offset.begin());
+  list.neighbour.resize(list.offset[n]);
+#pragma omp parallel for schedule(static)
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint32_t k = list.offset[i];
+    for_each_candidate(p, grid, i, [&](std::size_t j) {
+      if (within_range(p, i, j, L, skin)) list.neighbour[k++] = static_cast<std::uint32_t>(j);
+    });
+  }
+
+  list.sx0 = p.sx;
+  list.sy0 = p.sy;
+  list.sz0 = p.sz;
+  list.box_at_build = L;
+  ++list.builds;
+}
+
+double max_displacement_since_build(const Particles& p, const NeighbourList& list, double L) {
+  double max2 = 0;
+  const std::size_t n = p.size();
+#pragma omp parallel for schedule(static) reduction(max : max2)
+  for (std::size_t i = 0; i < n; ++i) {
+    const double dx = minimum_image(p.sx[i] - list.sx0[i]);
+    const double dy = minimum_image(p.sy[i] - list.sy0[i]);
+    const double dz = minimum_image(p.sz[i] - list.sz0[i]);
+    max2 = std::max(max2, dx * dx + dy * dy + dz * dz);
+  }
+  return L * std::sqrt(max2);  // max is exact: the reduction order cannot change it
+}
+
+}  // namespace jamdem

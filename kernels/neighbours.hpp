@@ -1,0 +1,50 @@
+#pragma once
+// Full (both-way) Verlet neighbour lists with a skin, in CSR form.
+//
+// Each particle's list holds every j whose surface gap was below `skin` at
+// the build: r_ij < sigma_ij + skin, sigma_ij = (d_i + d_j) / 2. Full lists
+// let every particle sum its own force in a fixed neighbour order with no
+// write conflicts between threads: forces are then independent of the thread
+// count, bit for bit.
+//
+// Rebuild rule under isotropic strain (derivation). Let the list be built at
+// box side L_b and let lambda = L / L_b now. A pair left out had
+// L_b |s_ij(b)| >= sigma + skin. With D the largest non-affine displacement
+// since the build, measured at the current scale (D = max_i L |s_i - s_i(b)|),
+//   r_ij = L |s_ij| >= lambda L_b |s_ij(b)| - 2 D >= lambda (sigma + skin) - 2 D.
+// The pair cannot touch (r_ij >= sigma) while
+//   2 D <= lambda skin + (lambda - 1) sigma,
+// whose worst case is the largest sigma under compression (lambda < 1) and
+// the smallest under expansion. So the list stays exact until 2 D exceeds
+// that margin; compression eats the skin at a rate sigma_max |d lambda|.
+#include <cstdint>
+#include <vector>
+
+#include "kernels/cells.hpp"
+#include "kernels/particles.hpp"
+
+namespace jamdem {
+
+struct NeighbourList {
+  std::vector<std::uint32_t> offset;     // particle i's neighbours: [offset[i], offset[i+1])
+  std::vector<std::uint32_t> neighbour;  // neighbour indices (current particle order)
+  AlignedVector<double> sx0, sy0, sz0;   // reduced positions at the build
+  double box_at_build = 0;
+  double skin = 0;         // absolute skin length
+  double sigma_min = 0;    // smallest and largest contact distance (d_i + d_j) / 2
+  double sigma_max = 0;
+  std::int64_t builds = 0;
+
+  std::size_t entries() const { return neighbour.size(); }
+  // The margin 2 D may reach before the list can miss a contact (see above).
+  double displacement_margin(double L) const;
+};
+
+// Sort the particles into Morton order of the cell grid, then build the list.
+// Systems too small for three cells per axis are listed by brute force.
+void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, NeighbourList& list);
+
+// Largest non-affine displacement since the build, at the current scale L.
+double max_displacement_since_build(const Particles& p, const NeighbourList& list, double L);
+
+}  // namespace jamdem

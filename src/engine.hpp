@@ -1,0 +1,48 @@
+#pragma once
+// Advances a State one step at a time, in the one fixed order of a step:
+//
+//   1. L(t) from the step count (the affine map: reduced positions are left alone);
+//   2. neighbour rebuild with Morton reorder, when the skin rule says so;
+//   3. contact forces at t (and, at output steps, the contact measurements);
+//   4. Verlet integration to t + dt (and, at output steps, v(t) and E_k);
+//   5. step += 1, so L becomes L(t + dt).
+//
+// Checkpoints are taken only between steps.
+#include "kernels/cells.hpp"
+#include "kernels/contact_forces.hpp"
+#include "kernels/neighbours.hpp"
+#include "src/profile.hpp"
+#include "src/state.hpp"
+
+namespace jamdem {
+
+class Engine {
+ public:
+  Engine(const Profile& profile, State& state);
+
+  // One step; with `measure`, record the observables' inputs at the current time.
+  void advance(bool measure);
+  // Rebuild the neighbour list (and Morton order) now.
+  void rebuild();
+
+  double dt() const { return dt_; }
+  double box_length() const { return state_.box_length(dt_); }
+  const State& state() const { return state_; }
+  const NeighbourList& neighbours() const { return list_; }
+  const ContactMeasurements& contacts() const { return contacts_; }
+  const AlignedVector<double>& kinetic_energy() const { return kinetic_; }
+  const ContactLaw& law() const { return law_; }
+
+ private:
+  State& state_;
+  ContactLaw law_;
+  double background_viscosity_;
+  double dt_;
+  double skin_;
+  CellGrid grid_;
+  NeighbourList list_;
+  ContactMeasurements contacts_;
+  AlignedVector<double> kinetic_;
+};
+
+}  // namespace jamdem

@@ -1,0 +1,40 @@
+#include "src/h5.hpp"
+
+namespace jamdem::h5 {
+
+hid_t check(hid_t id, const std::string& what) {
+  if (id < 0) throw Error("HDF5: " + what + " failed");
+  return id;
+}
+
+void quiet() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+
+namespace {
+
+void write_raw(hid_t object, const std::string& name, hid_t type, const void* data) {
+  Handle space(check(H5Screate(H5S_SCALAR), "scalar space"), H5Sclose);
+  if (H5Aexists(object, name.c_str()) > 0) H5Adelete(object, name.c_str());
+  Handle attr(check(H5Acreate2(object, name.c_str(), type, space, H5P_DEFAULT, H5P_DEFAULT),
+                    "create attribute " + name),
+              H5Aclose);
+  check(H5Awrite(attr, type, data), "write attribute " + name);
+}
+
+}  // namespace
+
+void write_attribute(hid_t object, const std::string& name, double value) {
+  write_raw(object, name, H5T_NATIVE_DOUBLE, &value);
+}
+
+void write_attribute(hid_t object, const std::string& name, std::int64_t value) {
+  write_raw(object, name, H5T_NATIVE_INT64, &value);
+}
+
+void write_attribute(hid_t object, const std::string& name, const std::string& value) {
+  Handle type(check(H5Tcopy(H5T_C_S1), "string type"), H5Tclose);
+  check(H5Tset_size(type, value.size() + 1), "string size");  // with the terminating NUL
+  check(H5Tset_strpad(type, H5T_STR_NULLTERM), "string padding");
+  write_raw(object, name, type, value.c_str());
+}
+
+}  // namespace jamdem::h5

@@ -1,0 +1,59 @@
+// jamdem: the command line.
+#include <omp.h>
+
+#include <CLI/CLI.hpp>
+#include <filesystem>
+#include <iostream>
+
+#include "src/campaign.hpp"
+#include "src/profile.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// The default profile: profiles/demo.toml here, or in the source tree.
+std::string default_profile() {
+  const fs::path local = "profiles/demo.toml";
+  if (fs::exists(local)) return local.string();
+  return (fs::path(JAMDEM_SOURCE_DIR) / local).string();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"jamdem: slow isotropic compression of frictionless soft spheres"};
+  app.require_subcommand(1);
+
+  std::string profile_path, out;
+  std::vector<std::string> overrides;
+  int threads = 0;
+  bool overwrite = false;
+  CLI::App* run = app.add_subcommand("run", "run a campaign from a profile");
+  run->add_option("profile", profile_path, "profile (TOML); default profiles/demo.toml");
+  run->add_option("--out", out, "run directory; default runs/<profile name>");
+  run->add_option("--threads", threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)")
+      ->check(CLI::PositiveNumber);
+  run->add_option("--set", overrides, "override a profile key, e.g. --set scene.particles=500")
+      ->take_all();
+  run->add_flag("--overwrite", overwrite, "replace the output of an existing run directory");
+
+  CLI::App* keys = app.add_subcommand("keys", "print every profile key as a Markdown table");
+
+  CLI11_PARSE(app, argc, argv);
+  try {
+    if (*keys) {
+      std::cout << jamdem::profile_reference();
+      return 0;
+    }
+    if (profile_path.empty()) profile_path = default_profile();
+    const jamdem::Profile profile = jamdem::load_profile(profile_path, overrides);
+    if (out.empty()) out = (fs::path("runs") / fs::path(profile_path).stem()).string();
+    if (threads > 0) omp_set_num_threads(threads);
+    jamdem::run_campaign(profile, out, overwrite);
+  } catch (const std::exception& e) {
+    std::cerr << "jamdem: error: " << e.what() << '\n';
+    return 2;
+  }
+  return 0;
+}

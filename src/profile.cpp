@@ -1,0 +1,316 @@
+#include "src/profile.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <toml++/toml.h>
+
+namespace jamdem {
+
+namespace {
+
+enum class Kind { Integer, Real, String, Boolean, Rate };
+
+struct Key {
+  const char* path;
+  Kind kind;
+  const char* fallback;  // default as TOML text; empty: derived from other keys
+  const char* help;
+};
+
+// Every key a profile may hold. Defaults are the paper's simulation values.
+const Key kKeys[] = {
+    {"scene.particles", Kind::Integer, "1000", "number of spheres N (>= 2)"},
+    {"scene.size_ratio", Kind::Real, "2.0", "polydispersity w = d_max / d_min (>= 1)"},
+    {"scene.distribution", Kind::String, "\"uniform\"",
+     "diameter distribution: \"uniform\" in [d_min, d_max], or \"bidisperse\" (half each)"},
+    {"scene.mean_diameter", Kind::Real, "2.0", "mean diameter <d> (length unit of the profile)"},
+    {"scene.density", Kind::Real, "2000.0", "material density rho"},
+    {"scene.seed", Kind::Integer, "1", "seed of the one random generator (>= 0)"},
+    {"contact.stiffness", Kind::Real, "1e5", "normal stiffness k_n (force per length)"},
+    {"contact.viscosity", Kind::Real, "1e3", "normal contact viscosity gamma_n (force per velocity)"},
+    {"contact.background_viscosity", Kind::Real, "1e2",
+     "background viscosity gamma_b (force per particle velocity)"},
+    {"protocol.phi_prepare", Kind::Real, "0.3", "dilute volume fraction of the random placement"},
+    {"protocol.mix_time", Kind::Real, "100.0", "collisions at fixed box before compressing, in t_c"},
+    {"protocol.prepare_rate", Kind::Rate, "",
+     "strain rate edot_v of the fast compression to phi_start (default: the paper's -1e-3 at t_u = 0.4)"},
+    {"protocol.relax_time", Kind::Real, "500.0", "relaxation at fixed box at phi_start, in t_c"},
+    {"protocol.phi_start", Kind::Real, "0.60", "volume fraction where the production compression starts"},
+    {"protocol.phi_end", Kind::Real, "0.70", "volume fraction where it ends"},
+    {"protocol.rate", Kind::Rate, "\"S\"",
+     "label S, XS, XXS, XXXS, XXXXS (compression), or edot_v as a number (negative compresses)"},
+    {"numerics.dt_over_tc", Kind::Real, "0.02", "time step as a fraction of t_c of the two smallest spheres"},
+    {"numerics.skin", Kind::Real, "0.1", "neighbour-list skin, in units of <d>"},
+    {"numerics.force_dt", Kind::Boolean, "false", "allow dt beyond the stability limit (0.184 t_c)"},
+    {"output.every_phi", Kind::Real, "1e-4", "time-series row every this change of phi"},
+    {"output.flush_every_s", Kind::Real, "10.0", "flush the series to disk at least this often (wall s)"},
+    {"output.progress_every_s", Kind::Real, "5.0", "progress line on stderr this often (wall s)"},
+    {"output.elastic_K0", Kind::Real, "4e-7", "bulk modulus is reported only while E_k/E_p < K0"},
+};
+
+const Key* find_key(const std::string& path) {
+  for (const Key& k : kKeys)
+    if (path == k.path) return &k;
+  return nullptr;
+}
+
+std::string known_keys_of(const std::string& section) {
+  std::string out;
+  for (const Key& k : kKeys) {
+    const std::string p = k.path;
+    if (p.substr(0, p.find('.')) == section) out += (out.empty() ? "" : ", ") + p;
+  }
+  return out;
+}
+
+std::string kind_name(Kind k) {
+  switch (k) {
+    case Kind::Integer: return "an integer";
+    case Kind::Real: return "a number";
+    case Kind::String: return "a string";
+    case Kind::Boolean: return "true or false";
+    case Kind::Rate: return "a rate label (S, XS, XXS, XXXS, XXXXS) or a number";
+  }
+  return "";
+}
+
+bool has_kind(const toml::node& n, Kind k) {
+  switch (k) {
+    case Kind::Integer: return n.is_integer();
+    case Kind::Real: return n.is_number();
+    case Kind::String: return n.is_string();
+    case Kind::Boolean: return n.is_boolean();
+    case Kind::Rate: return n.is_string() || n.is_number();
+  }
+  return false;
+}
+
+toml::table parse_toml(const std::string& text, const std::string& source) {
+  try {
+    return toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    std::ostringstream msg;
+    msg << source << ":" << e.source().begin.line << ":" << e.source().begin.column
+        << ": not valid TOML: " << e.description();
+    throw ProfileError(msg.str());
+  }
+}
+
+// Reject unknown sections and keys, and keys of the wrong type.
+void check_keys(const toml::table& t, const std::string& source) {
+  for (const auto& [section, node] : t) {
+    const std::string name(section.str());
+    if (known_keys_of(name).empty())
+      throw ProfileError(source + ": unknown section [" + name +
+                         "]; the sections are [scene], [contact], [protocol], [numerics], [output]");
+    if (!node.is_table())
+      throw ProfileError(source + ": '" + name + "' must be a section [" + name + "], not a value");
+    for (const auto& [key, value] : *node.as_table()) {
+      const std::string path = name + "." + std::string(key.str());
+      const Key* spec = find_key(path);
+      if (!spec)
+        throw ProfileError(source + ": unknown key '" + path + "'; the keys of [" + name +
+                           "] are: " + known_keys_of(name));
+      if (!has_kind(value, spec->kind))
+        throw ProfileError(source + ": '" + path + "' must be " + kind_name(spec->kind) + " (" +
+                           spec->help + ")");
+    }
+  }
+}
+
+// --set key=value: the value is read as TOML, or taken as a string if it is not TOML.
+void apply_override(toml::table& t, const std::string& assignment) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0)
+    throw ProfileError("--set '" + assignment + "': write it as key=value, e.g. --set scene.particles=500");
+  const std::string path = assignment.substr(0, eq), text = assignment.substr(eq + 1);
+  if (!find_key(path)) {
+    const std::string section = path.substr(0, path.find('.'));
+    const std::string known = known_keys_of(section);
+    throw ProfileError("--set: unknown key '" + path + "'" +
+                       (known.empty() ? "; keys look like scene.particles or protocol.rate"
+                                      : "; the keys of [" + section + "] are: " + known));
+  }
+  const std::string section = path.substr(0, path.find('.')), key = path.substr(path.find('.') + 1);
+  if (!t.contains(section)) t.insert(section, toml::table{});
+  toml::table* sec = t[section].as_table();
+  if (!sec) throw ProfileError("--set " + path + ": '" + section + "' is not a section in the profile");
+  try {
+    toml::table parsed = toml::parse("v = " + text);
+    sec->insert_or_assign(key, *parsed.get("v"));
+  } catch (const toml::parse_error&) {
+    sec->insert_or_assign(key, text);
+  }
+}
+
+void fill_defaults(toml::table& t) {
+  for (const Key& k : kKeys) {
+    if (!*k.fallback) continue;
+    const std::string p = k.path;
+    const std::string section = p.substr(0, p.find('.')), key = p.substr(p.find('.') + 1);
+    if (!t.contains(section)) t.insert(section, toml::table{});
+    toml::table* sec = t[section].as_table();
+    if (!sec->contains(key)) sec->insert(key, *toml::parse(std::string("v = ") + k.fallback).get("v"));
+  }
+}
+
+double number(const toml::table& t, const char* path) {
+  return t.at_path(path).value<double>().value();
+}
+
+struct Checker {
+  const std::string& source;
+  void require(bool ok, const std::string& path, const std::string& what) const {
+    if (!ok) throw ProfileError(source + ": '" + path + "' " + what);
+  }
+};
+
+}  // namespace
+
+double Scene::d_min() const { return 2 * mean_diameter / (1 + size_ratio); }
+double Scene::d_max() const { return size_ratio * d_min(); }
+
+double Profile::contact_time() const {
+  return collision(scene.material, scene.d_min(), scene.d_min()).contact_time;
+}
+
+double rate_from_label(const std::string& label, double time_unit) {
+  static const std::map<std::string, double> kRates = {
+      {"S", 1.05e-4}, {"XS", 1.05e-5}, {"XXS", 1.05e-6}, {"XXXS", 1.05e-7}, {"XXXXS", 1.05e-8}};
+  const auto it = kRates.find(label);
+  if (it == kRates.end())
+    throw ProfileError("unknown rate label '" + label + "'; use S, XS, XXS, XXXS or XXXXS, or a number");
+  return -it->second * 0.4 / time_unit;  // the paper's values are per 0.4 time units' worth
+}
+
+Profile parse_profile(const std::string& text, const std::string& source,
+                      const std::vector<std::string>& overrides) {
+  toml::table t = parse_toml(text, source);
+  check_keys(t, source);
+  for (const auto& o : overrides) apply_override(t, o);
+  check_keys(t, source + " with --set");
+  fill_defaults(t);
+
+  const Checker check{source};
+  Profile p;
+  p.source = source;
+  Scene& s = p.scene;
+  s.particles = t.at_path("scene.particles").value<std::int64_t>().value();
+  check.require(s.particles >= 2 && s.particles <= (std::int64_t{1} << 31), "scene.particles",
+                "must be between 2 and 2^31 (got " + std::to_string(s.particles) + ")");
+  s.size_ratio = number(t, "scene.size_ratio");
+  check.require(s.size_ratio >= 1, "scene.size_ratio", "must be at least 1 (d_max / d_min)");
+  s.distribution = t.at_path("scene.distribution").value<std::string>().value();
+  check.require(s.distribution == "uniform" || s.distribution == "bidisperse", "scene.distribution",
+                "must be \"uniform\" or \"bidisperse\" (got \"" + s.distribution + "\")");
+  s.mean_diameter = number(t, "scene.mean_diameter");
+  check.require(s.mean_diameter > 0, "scene.mean_diameter", "must be positive");
+  const std::int64_t seed = t.at_path("scene.seed").value<std::int64_t>().value();
+  check.require(seed >= 0, "scene.seed", "must be zero or positive");
+  s.seed = static_cast<std::uint64_t>(seed);
+  Material& m = s.material;
+  m.density = number(t, "scene.density");
+  check.require(m.density > 0, "scene.density", "must be positive");
+  m.stiffness = number(t, "contact.stiffness");
+  check.require(m.stiffness > 0, "contact.stiffness", "must be positive");
+  m.viscosity = number(t, "contact.viscosity");
+  check.require(m.viscosity >= 0, "contact.viscosity", "must be zero or positive");
+  m.background_viscosity = number(t, "contact.background_viscosity");
+  check.require(m.background_viscosity >= 0, "contact.background_viscosity", "must be zero or positive");
+  try {
+    (void)p.contact_time();
+  } catch (const std::invalid_argument& e) {
+    throw ProfileError(source + ": " + e.what());
+  }
+
+  const double tu = time_unit(m, s.mean_diameter);
+  auto read_rate = [&](const char* path, std::string* label) {
+    const toml::node& n = *t.at_path(path).node();
+    if (n.is_string()) {
+      const std::string l = n.value<std::string>().value();
+      if (label) *label = l;
+      try {
+        return rate_from_label(l, tu);
+      } catch (const ProfileError& e) {
+        throw ProfileError(source + ": '" + path + "': " + e.what());
+      }
+    }
+    const double r = n.value<double>().value();
+    check.require(r != 0 && std::isfinite(r), path, "must be a non-zero finite strain rate");
+    return r;
+  };
+  Protocol& pr = p.protocol;
+  for (const char* key : {"protocol.phi_prepare", "protocol.phi_start", "protocol.phi_end"})
+    check.require(number(t, key) > 0 && number(t, key) < 1, key, "must lie strictly between 0 and 1");
+  pr.phi_prepare = number(t, "protocol.phi_prepare");
+  pr.phi_start = number(t, "protocol.phi_start");
+  pr.phi_end = number(t, "protocol.phi_end");
+  check.require(pr.phi_prepare <= pr.phi_start, "protocol.phi_prepare",
+                "must not exceed protocol.phi_start (preparation compresses from it to phi_start)");
+  pr.mix_time = number(t, "protocol.mix_time");
+  check.require(pr.mix_time >= 0, "protocol.mix_time", "must be zero or positive");
+  pr.relax_time = number(t, "protocol.relax_time");
+  check.require(pr.relax_time >= 0, "protocol.relax_time", "must be zero or positive");
+  pr.rate = read_rate("protocol.rate", &pr.rate_label);
+  check.require(pr.phi_end != pr.phi_start, "protocol.phi_end", "must differ from protocol.phi_start");
+  check.require((pr.rate < 0) == (pr.phi_end > pr.phi_start), "protocol.phi_end",
+                pr.rate < 0 ? "must exceed protocol.phi_start: a negative rate compresses"
+                            : "must be below protocol.phi_start: a positive rate decompresses");
+  if (t.at_path("protocol.prepare_rate")) {
+    pr.prepare_rate = read_rate("protocol.prepare_rate", nullptr);
+    check.require(pr.prepare_rate < 0, "protocol.prepare_rate", "must be negative (it compresses)");
+  } else {
+    pr.prepare_rate = -1e-3 * 0.4 / tu;
+    t["protocol"].as_table()->insert("prepare_rate", pr.prepare_rate);
+  }
+
+  Numerics& nu = p.numerics;
+  nu.dt_over_tc = number(t, "numerics.dt_over_tc");
+  nu.force_dt = t.at_path("numerics.force_dt").value<bool>().value();
+  check.require(nu.dt_over_tc > 0, "numerics.dt_over_tc", "must be positive");
+  check.require(nu.dt_over_tc <= kStableDtOverTc || nu.force_dt, "numerics.dt_over_tc",
+                "= " + std::to_string(nu.dt_over_tc) + " is beyond the stability limit " +
+                    std::to_string(kStableDtOverTc) +
+                    " of the Verlet integrator in a packing; use a smaller value (0.02 is the "
+                    "default) or set numerics.force_dt = true to run anyway");
+  nu.skin = number(t, "numerics.skin");
+  check.require(nu.skin > 0 && nu.skin < 1, "numerics.skin", "must lie between 0 and 1 (units of <d>)");
+
+  Output& o = p.output;
+  o.every_phi = number(t, "output.every_phi");
+  check.require(o.every_phi > 0, "output.every_phi", "must be positive");
+  o.flush_every_s = number(t, "output.flush_every_s");
+  check.require(o.flush_every_s > 0, "output.flush_every_s", "must be positive");
+  o.progress_every_s = number(t, "output.progress_every_s");
+  check.require(o.progress_every_s > 0, "output.progress_every_s", "must be positive");
+  o.elastic_K0 = number(t, "output.elastic_K0");
+  check.require(o.elastic_K0 > 0, "output.elastic_K0", "must be positive");
+
+  std::ostringstream resolved;
+  resolved << toml::toml_formatter(t) << "\n";
+  p.resolved = resolved.str();
+  return p;
+}
+
+Profile load_profile(const std::string& path, const std::vector<std::string>& overrides) {
+  std::ifstream in(path);
+  if (!in)
+    throw ProfileError("cannot read profile '" + path +
+                       "': check the path (shipped profiles are in profiles/, e.g. profiles/demo.toml)");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_profile(text.str(), path, overrides);
+}
+
+std::string profile_reference() {
+  std::string out = "| key | type | default | meaning |\n|---|---|---|---|\n";
+  for (const Key& k : kKeys)
+    out += std::string("| `") + k.path + "` | " + kind_name(k.kind) + " | " +
+           (*k.fallback ? std::string("`") + k.fallback + "`" : std::string("derived")) + " | " +
+           k.help + " |\n";
+  return out;
+}
+
+}  // namespace jamdem

@@ -1,0 +1,77 @@
+#pragma once
+// A profile (TOML) parsed and validated once into plain structs: the Scene
+// (what is simulated), the Protocol (how it is driven), the numerics and the
+// output. Every key, its type, default and meaning is in the table in
+// profile.cpp; the README's profile section is generated from the same words.
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "src/material.hpp"
+
+namespace jamdem {
+
+struct ProfileError : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+struct Scene {
+  std::int64_t particles = 0;
+  double size_ratio = 0;     // w = d_max / d_min
+  std::string distribution;  // "uniform" (in diameter) or "bidisperse" (half d_min, half d_max)
+  double mean_diameter = 0;
+  std::uint64_t seed = 0;
+  Material material;
+  double d_min() const;
+  double d_max() const;
+};
+
+struct Protocol {
+  double phi_prepare = 0;   // dilute volume fraction of the initial placement
+  double mix_time = 0;      // collisions at fixed box, in units of t_c
+  double prepare_rate = 0;  // edot_v of the fast compression to phi_start (< 0)
+  double relax_time = 0;    // at fixed box at phi_start, in units of t_c
+  double phi_start = 0;
+  double phi_end = 0;
+  double rate = 0;          // edot_v of the production run, profile time units
+  std::string rate_label;   // "S" ... "XXXXS", or empty for a number
+};
+
+struct Numerics {
+  double dt_over_tc = 0;
+  double skin = 0;  // in units of <d>
+  bool force_dt = false;
+};
+
+struct Output {
+  double every_phi = 0;
+  double flush_every_s = 0;
+  double progress_every_s = 0;
+  double elastic_K0 = 0;  // bulk modulus only while K < K0
+};
+
+struct Profile {
+  Scene scene;
+  Protocol protocol;
+  Numerics numerics;
+  Output output;
+  std::string source;    // where it came from (path or "<text>")
+  std::string resolved;  // the complete profile, defaults filled in, as TOML
+
+  double contact_time() const;  // t_c of the two smallest spheres
+  double dt() const { return numerics.dt_over_tc * contact_time(); }
+};
+
+// Parse profile text; `overrides` are "key=value" strings (--set).
+Profile parse_profile(const std::string& text, const std::string& source,
+                      const std::vector<std::string>& overrides = {});
+Profile load_profile(const std::string& path, const std::vector<std::string>& overrides = {});
+
+// The paper's rate labels: volumetric strain rate magnitudes at t_u = 0.4.
+double rate_from_label(const std::string& label, double time_unit);
+
+// Markdown table of every key (for the README).
+std::string profile_reference();
+
+}  // namespace jamdem

@@ -1,0 +1,48 @@
+#pragma once
+// Everything that defines a run at a step boundary, and nothing that can be
+// rebuilt (cells, neighbour lists): what a checkpoint stores.
+#include <cmath>
+#include <cstdint>
+
+#include "kernels/particles.hpp"
+#include "src/random.hpp"
+
+namespace jamdem {
+
+// The protocol's phases, in order (SPEC section 5).
+enum class Phase : std::int32_t { Mix = 0, FastCompression = 1, Relax = 2, Compression = 3, Done = 4 };
+const char* phase_name(Phase p);
+
+// What the time series carries from one output to the next.
+struct SeriesMemory {
+  double next_output_phi = 0;  // the next phi level that triggers a row
+  std::int64_t rows = 0;       // rows written so far
+  bool has_previous = false;   // the previous row, for the bulk modulus
+  double previous_pressure = 0;
+  double previous_box_length = 0;
+  double previous_energy_ratio = 0;
+};
+
+struct State {
+  Particles particles;
+  std::int64_t step = 0;  // steps since the start of preparation
+  Phase phase = Phase::Mix;
+  std::int64_t phase_start_step = 0;
+  std::int64_t phase_steps = 0;  // length of the current phase
+  double phase_start_box = 0;    // L at the start of the phase
+  double strain_rate = 0;        // edot_v of the phase (volumetric, per time)
+  Random rng;
+  SeriesMemory series;
+
+  // L(t) = L_phase exp(edot_v / 3 (t - t_phase)), evaluated from the step
+  // count rather than multiplied up step by step, so it carries no
+  // accumulated rounding even after 1e10 steps at the slowest rates.
+  double box_length_at(std::int64_t at_step, double dt) const {
+    return phase_start_box *
+           std::exp(strain_rate / 3 * dt * static_cast<double>(at_step - phase_start_step));
+  }
+  double box_length(double dt) const { return box_length_at(step, dt); }
+  bool phase_done() const { return step >= phase_start_step + phase_steps; }
+};
+
+}  // namespace jamdem
