@@ -79,6 +79,11 @@ void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, Nei
     for_each_candidate(p, grid, i, [&](std::size_t j) {
       if (within_range(p, i, j, L, skin)) list.neighbour[k++] = static_cast<std::uint32_t>(j);
     });
+    // Neighbours in id order: the force sum then runs over i's contacts in an
+    // order fixed by the ids alone, whenever and with whatever skin the list
+    // was built (pairs in the skin add exact zeros).
+    std::sort(list.neighbour.begin() + list.offset[i], list.neighbour.begin() + k,
+              [&](std::uint32_t a, std::uint32_t b) { return p.id[a] < p.id[b]; });
   }
 
   list.sx0 = p.sx;

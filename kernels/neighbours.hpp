@@ -2,10 +2,10 @@
 // Full (both-way) Verlet neighbour lists with a skin, in CSR form.
 //
 // Each particle's list holds every j whose surface gap was below `skin` at
-// the build: r_ij < sigma_ij + skin, sigma_ij = (d_i + d_j) / 2. Full lists
-// let every particle sum its own force in a fixed neighbour order with no
-// write conflicts between threads: forces are then independent of the thread
-// count, bit for bit.
+// the build: r_ij < sigma_ij + skin, sigma_ij = (d_i + d_j) / 2, sorted by
+// id. Full lists let every particle sum its own force with no write conflicts
+// between threads, in the id order of its contacts: forces are then the same
+// bits for any thread count, skin, rebuild cadence or memory order.
 //
 // Rebuild rule under isotropic strain (derivation). Let the list be built at
 // box side L_b and let lambda = L / L_b now. A pair left out had

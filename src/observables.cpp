@@ -27,7 +27,9 @@ Sample observe(const Profile& profile, const Engine& engine, SeriesMemory& memor
   double w[6] = {0, 0, 0, 0, 0, 0};
   double ep = 0, ek = 0, mass = 0, overlap_sum = 0, overlap_max = 0;
   std::int64_t ends = 0;
-  for (std::size_t i = 0; i < n; ++i) {
+  // Sums in id order: the same bits whatever the particles' memory order.
+  const std::vector<std::uint32_t> index = p.index_of_id();
+  for (std::uint32_t i : index) {
     for (int k = 0; k < 6; ++k) w[k] += c.virial[k][i];
     ep += c.energy[i];
     ek += engine.kinetic_energy()[i];

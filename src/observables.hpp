@@ -1,7 +1,8 @@
 #pragma once
 // One row of the time series (SPEC section 6), computed from what the force
 // and integration passes recorded at an output step. Global sums run over
-// particles in array order on one thread: the same bits for any thread count.
+// particles in id order on one thread: the same bits for any thread count
+// and any memory order.
 #include <array>
 #include <cstdint>
 

@@ -10,8 +10,8 @@ namespace jamdem {
 
 double solid_volume(const Particles& p) {
   double v = 0;
-  for (double d : p.diameter) v += std::numbers::pi / 6 * d * d * d;
-  return v;
+  for (std::uint32_t i : p.index_of_id()) v += std::numbers::pi / 6 * p.diameter[i] * p.diameter[i] * p.diameter[i];
+  return v;  // summed in id order: the same bits in any memory order
 }
 
 double third_moment(const Particles& p) {

@@ -1,1 +1,28 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
 
+add_executable(jamdem_tests
+  support.cpp
+  test_two_spheres.cpp
+  test_forces.cpp
+  test_conservation.cpp
+  test_affine.cpp
+  test_observables.cpp
+  test_rattlers.cpp
+  test_cells.cpp
+  test_profile.cpp
+  test_determinism.cpp)
+target_link_libraries(jamdem_tests PRIVATE jamdem_core GTest::gtest_main)
+target_compile_definitions(jamdem_tests PRIVATE JAMDEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+# Passive waiting: ctest -j runs several multi-threaded tests on few cores,
+# where spinning OpenMP barriers would starve each other.
+set(test_environment ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
+gtest_discover_tests(jamdem_tests DISCOVERY_TIMEOUT 60 PROPERTIES ${test_environment})
+
+# End-to-end tests of the binary: bad input is refused with a clear message.
+add_executable(jamdem_cli_tests test_cli.cpp)
+target_link_libraries(jamdem_cli_tests PRIVATE GTest::gtest_main)
+target_compile_definitions(jamdem_cli_tests PRIVATE JAMDEM_BINARY="$<TARGET_FILE:jamdem>"
+                                                    JAMDEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_dependencies(jamdem_cli_tests jamdem)
+gtest_discover_tests(jamdem_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES ${test_environment})

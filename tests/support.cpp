@@ -1,0 +1,79 @@
+#include "tests/support.hpp"
+
+#include <cmath>
+
+#include "src/prepare.hpp"
+
+namespace jamdem::test {
+
+Profile reduced_profile(const std::vector<std::string>& overrides) {
+  const std::string text = R"(
+[scene]
+mean_diameter = 1.0
+density = 1.0
+[contact]
+stiffness = 1.0
+viscosity = 0.025
+background_viscosity = 0.0
+)";
+  return parse_profile(text, "<test>", overrides);
+}
+
+State hand_built(const std::vector<double>& diameters, const std::vector<double>& positions, double L,
+                 double density) {
+  State st;
+  Particles& p = st.particles;
+  p.resize(diameters.size());
+  for (std::size_t i = 0; i < diameters.size(); ++i) {
+    p.diameter[i] = diameters[i];
+    p.inv_mass[i] = 1 / sphere_mass(density, diameters[i]);
+    p.sx[i] = positions[3 * i];
+    p.sy[i] = positions[3 * i + 1];
+    p.sz[i] = positions[3 * i + 2];
+  }
+  st.phase_start_box = L;
+  st.phase = Phase::Compression;
+  st.phase_steps = 1 << 30;
+  return st;
+}
+
+void compress_to(Engine& engine, State& st, double phi, double rate) {
+  const double solid = solid_volume(st.particles);
+  st.phase_start_box = st.box_length(engine.dt());
+  st.phase_start_step = st.step;
+  st.strain_rate = rate;
+  while (solid / std::pow(st.box_length(engine.dt()), 3) < phi) engine.advance(false);
+}
+
+Reference brute_force_forces(const State& st, const ContactLaw& law, double L, double dt) {
+  const Particles& p = st.particles;
+  const std::size_t n = p.size();
+  Reference ref;
+  ref.fx.assign(n, 0);
+  ref.fy.assign(n, 0);
+  ref.fz.assign(n, 0);
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = i + 1; j < n; ++j) {
+      double r[3] = {p.sx[i] - p.sx[j], p.sy[i] - p.sy[j], p.sz[i] - p.sz[j]};
+      double v[3] = {p.dsx[i] - p.dsx[j], p.dsy[i] - p.dsy[j], p.dsz[i] - p.dsz[j]};
+      double dist2 = 0;
+      for (int a = 0; a < 3; ++a) {
+        r[a] -= std::round(r[a]);  // nearest periodic image
+        r[a] *= L;
+        v[a] *= L / dt;
+        dist2 += r[a] * r[a];
+      }
+      const double dist = std::sqrt(dist2), overlap = 0.5 * (p.diameter[i] + p.diameter[j]) - dist;
+      if (overlap <= 0) continue;
+      ++ref.contacts;
+      const double n_hat[3] = {r[0] / dist, r[1] / dist, r[2] / dist};
+      const double vn = v[0] * n_hat[0] + v[1] * n_hat[1] + v[2] * n_hat[2];
+      const double f = law.stiffness * overlap - law.viscosity * vn;
+      ref.fx[i] += f * n_hat[0], ref.fx[j] -= f * n_hat[0];
+      ref.fy[i] += f * n_hat[1], ref.fy[j] -= f * n_hat[1];
+      ref.fz[i] += f * n_hat[2], ref.fz[j] -= f * n_hat[2];
+    }
+  return ref;
+}
+
+}  // namespace jamdem::test

@@ -1,0 +1,31 @@
+#pragma once
+// Helpers shared by the tests: profiles from text, hand-built states, and an
+// independent O(N^2) reference for the contact forces.
+#include <string>
+#include <vector>
+
+#include "src/engine.hpp"
+#include "src/profile.hpp"
+#include "src/state.hpp"
+
+namespace jamdem::test {
+
+// The reduced-unit material of SPEC section 3: <d> = 1, rho = 1, k_n = 1,
+// gamma_n = 0.025, no background damping; `overrides` as for --set.
+Profile reduced_profile(const std::vector<std::string>& overrides = {});
+
+// A state of the given diameters and reduced positions, at rest, box side L.
+State hand_built(const std::vector<double>& diameters, const std::vector<double>& positions, double L,
+                 double density);
+
+// Compress `st` at volumetric rate `rate` until phi reaches `phi`.
+void compress_to(Engine& engine, State& st, double phi, double rate);
+
+// Brute-force contact forces (indexed like st.particles), SPEC section 3.
+struct Reference {
+  std::vector<double> fx, fy, fz;
+  long contacts = 0;
+};
+Reference brute_force_forces(const State& st, const ContactLaw& law, double L, double dt);
+
+}  // namespace jamdem::test

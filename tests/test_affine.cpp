@@ -1,0 +1,47 @@
+// The affine step: without contacts, reduced coordinates stay fixed while
+// L follows L0 exp(edot t) to round-off, even at the slowest rate.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "tests/support.hpp"
+
+namespace jamdem::test {
+namespace {
+
+TEST(AffineStep, ReducedPositionsFixedAndBoxExactAtXXXXS) {
+  const Profile profile = reduced_profile({"protocol.rate=\"XXXXS\""});
+  // Eight spheres far apart in a large box: no contacts, at rest.
+  std::vector<double> pos;
+  for (int i = 0; i < 8; ++i) pos.insert(pos.end(), {0.125 + 0.25 * (i % 2), 0.125 + 0.25 * (i / 2 % 2), 0.125 + 0.5 * (i / 4)});
+  State st = hand_built(std::vector<double>(8, 1.0), pos, 40.0, 1.0);
+  st.strain_rate = profile.protocol.rate;
+  const State start = st;
+  Engine engine(profile, st);
+  const double dt = engine.dt(), L0 = st.box_length(dt);
+  const int steps = 200000;
+  for (int k = 0; k < steps; ++k) engine.advance(false);
+  for (std::size_t i = 0; i < st.particles.size(); ++i) {
+    EXPECT_EQ(st.particles.sx[i], start.particles.sx[st.particles.id[i]]);
+    EXPECT_EQ(st.particles.sy[i], start.particles.sy[st.particles.id[i]]);
+    EXPECT_EQ(st.particles.sz[i], start.particles.sz[st.particles.id[i]]);
+  }
+  const double expected = L0 * std::exp(profile.protocol.rate / 3 * steps * dt);
+  EXPECT_NEAR(st.box_length(dt) / expected - 1, 0.0, 4e-16);
+  // The strain itself is resolved: about 2e-11 per step at XXXXS, far above round-off.
+  EXPECT_LT(st.box_length(dt), L0 * (1 - 1e-6));
+}
+
+TEST(AffineStep, BoxLengthCarriesNoAccumulatedRounding) {
+  // Multiplying L by exp(edot dt) each step would accumulate ~sqrt(n) eps;
+  // L from the step count stays at one rounding after 1e10 steps.
+  State st;
+  st.phase_start_box = 20.0;
+  st.strain_rate = -1.05e-8;
+  st.step = 10'000'000'000;
+  const double dt = 0.007;
+  EXPECT_NEAR(st.box_length(dt) / (20.0 * std::exp(-1.05e-8 / 3 * 1e10 * dt)) - 1, 0.0, 1e-15);
+}
+
+}  // namespace
+}  // namespace jamdem::test

@@ -1,0 +1,94 @@
+// End-to-end: the jamdem binary on tiny profiles, and every bad input
+// refused with a message that names the problem, touching nothing on disk.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct Result {
+  int status;
+  std::string output;
+};
+
+Result jamdem(const std::string& args) {
+  const std::string cmd = std::string(JAMDEM_BINARY) + " " + args + " 2>&1";
+  FILE* pipe = popen(cmd.c_str(), "r");
+  std::string out;
+  char buf[4096];
+  while (std::size_t n = fread(buf, 1, sizeof buf, pipe)) out.append(buf, n);
+  const int status = pclose(pipe);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  fs::path dir = fs::temp_directory_path() / ("jamdem-cli-" + std::to_string(::getpid()) + "-" +
+                                              ::testing::UnitTest::GetInstance()->current_test_info()->name());
+  void SetUp() override { fs::create_directories(dir); }
+  void TearDown() override { fs::remove_all(dir); }
+  std::string write(const std::string& name, const std::string& text) {
+    std::ofstream(dir / name) << text;
+    return (dir / name).string();
+  }
+  static std::string read(const fs::path& p) {
+    std::ifstream in(p);
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+  }
+  // A campaign of a few seconds.
+  std::string tiny() {
+    return write("tiny.toml",
+                 "[scene]\nparticles = 100\n[protocol]\nmix_time = 10.0\nprepare_rate = -1e-2\n"
+                 "relax_time = 10.0\nphi_start = 0.55\nphi_end = 0.56\nrate = -1e-3\n"
+                 "[output]\nevery_phi = 1e-3\n");
+  }
+  // Expect a refusal whose message holds `needle`.
+  void refused(const std::string& args, const std::string& needle) {
+    const Result r = jamdem(args);
+    EXPECT_NE(r.status, 0) << args;
+    EXPECT_NE(r.output.find(needle), std::string::npos) << "jamdem " << args << " said:\n" << r.output;
+  }
+};
+
+TEST_F(Cli, TinyRunWritesItsRunDirectory) {
+  const Result r = jamdem("run " + tiny() + " --out " + (dir / "run").string() + " --threads 2");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_TRUE(fs::exists(dir / "run" / "series.h5"));
+  EXPECT_NE(read(dir / "run" / "profile.toml").find("particles = 100"), std::string::npos);
+  EXPECT_NE(read(dir / "run" / "log.txt").find("done:"), std::string::npos);
+  EXPECT_NE(r.output.find("t_c = "), std::string::npos);  // derived numbers printed at start
+}
+
+TEST_F(Cli, BadProfilesAreRefusedWithTheKeyNamed) {
+  const std::string out = " --out " + (dir / "run").string();
+  refused("run " + write("a.toml", "[scene]\nparticels = 10\n") + out, "unknown key 'scene.particels'");
+  refused("run " + write("b.toml", "[scene]\nparticles = 2.5\n") + out, "'scene.particles' must be an integer");
+  refused("run " + tiny() + " --set scene.particles=1" + out, "'scene.particles' must be between 2");
+  refused("run " + tiny() + " --set scene.size_ratio=0.9" + out, "'scene.size_ratio' must be at least 1");
+  refused("run " + tiny() + " --set protocol.phi_end=1.5" + out, "'protocol.phi_end' must lie strictly between 0 and 1");
+  refused("run " + tiny() + " --set protocol.phi_end=0.5" + out, "must exceed protocol.phi_start");
+  refused("run " + tiny() + " --set numerics.dt_over_tc=0.5" + out, "beyond the stability limit");
+  refused("run " + (dir / "missing.toml").string() + out, "cannot read profile");
+  refused("run " + tiny() + " --set nonsense" + out, "key=value");
+  EXPECT_FALSE(fs::exists(dir / "run")) << "a refused run must not create its run directory";
+}
+
+TEST_F(Cli, ExistingRunDirectoryIsNotTouched) {
+  fs::create_directories(dir / "run");
+  write("run/series.h5", "precious");
+  refused("run " + tiny() + " --out " + (dir / "run").string(), "--overwrite");
+  EXPECT_EQ(read(dir / "run" / "series.h5"), "precious");
+  // A bad profile with --overwrite is refused before anything is replaced.
+  refused("run " + tiny() + " --set scene.seed=-1 --overwrite --out " + (dir / "run").string(), "scene.seed");
+  EXPECT_EQ(read(dir / "run" / "series.h5"), "precious");
+}
+
+}  // namespace
