@@ -55,6 +55,9 @@ add_library(jamdem_core STATIC
   src/h5.cpp
   src/series_writer.cpp
   src/run_directory.cpp
+  src/checkpoint.cpp
+  src/signals.cpp
+  src/status.cpp
   src/campaign.cpp)
 target_include_directories(jamdem_core PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated
                                               ${HDF5_INCLUDE_DIRS})

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <stdexcept>
 #include <string>
@@ -95,15 +96,19 @@ void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, Nei
 
 double max_displacement_since_build(const Particles& p, const NeighbourList& list, double L) {
   double max2 = 0;
+  std::size_t non_finite = 0;
   const std::size_t n = p.size();
-#pragma omp parallel for schedule(static) reduction(max : max2)
+#pragma omp parallel for schedule(static) reduction(max : max2) reduction(+ : non_finite)
   for (std::size_t i = 0; i < n; ++i) {
     const double dx = minimum_image(p.sx[i] - list.sx0[i]);
     const double dy = minimum_image(p.sy[i] - list.sy0[i]);
     const double dz = minimum_image(p.sz[i] - list.sz0[i]);
-    max2 = std::max(max2, dx * dx + dy * dy + dz * dz);
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    non_finite += !std::isfinite(d2);
+    max2 = std::max(max2, d2);
   }
-  return L * std::sqrt(max2);  // max is exact: the reduction order cannot change it
+  // max and integer counts are exact: the reduction order cannot change them
+  return non_finite ? std::numeric_limits<double>::quiet_NaN() : L * std::sqrt(max2);
 }
 
 }  // namespace jamdem

@@ -44,7 +44,8 @@ struct NeighbourList {
 // Systems too small for three cells per axis are listed by brute force.
 void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, NeighbourList& list);
 
-// Largest non-affine displacement since the build, at the current scale L.
+// Largest non-affine displacement since the build, at the current scale L;
+// NaN when a position is not finite.
 double max_displacement_since_build(const Particles& p, const NeighbourList& list, double L);
 
 }  // namespace jamdem

@@ -1,19 +1,25 @@
 #include "src/campaign.hpp"
 
 #include <omp.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 
 #include "revision.hpp"
+#include "src/checkpoint.hpp"
 #include "src/engine.hpp"
 #include "src/observables.hpp"
 #include "src/prepare.hpp"
 #include "src/run_directory.hpp"
 #include "src/series_writer.hpp"
+#include "src/signals.hpp"
+#include "src/status.hpp"
 
 namespace jamdem {
+
+namespace fs = std::filesystem;
 
 namespace {
 
@@ -32,6 +38,8 @@ std::string duration(double s) {
   return format("%.0fh%02.0fm", std::floor(s / 3600), std::floor(std::fmod(s, 3600) / 60));
 }
 
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
 // Steps to strain a box at volumetric rate edot_v from phi0 to phi1
 // (V ~ 1/phi, so edot_v t = -ln(phi1/phi0)).
 std::int64_t steps_between(double phi0, double phi1, double rate, double dt) {
@@ -44,6 +52,7 @@ struct PhasePlan {
   std::int64_t steps;
 };
 
+// The protocol's phases, indexed by Phase.
 std::vector<PhasePlan> plan(const Profile& p) {
   const Protocol& pr = p.protocol;
   const double dt = p.dt(), tc = p.contact_time();
@@ -53,14 +62,6 @@ std::vector<PhasePlan> plan(const Profile& p) {
       {Phase::Relax, 0.0, static_cast<std::int64_t>(std::ceil(pr.relax_time * tc / dt))},
       {Phase::Compression, pr.rate, steps_between(pr.phi_start, pr.phi_end, pr.rate, dt)},
   };
-}
-
-void begin_phase(State& st, const PhasePlan& ph, double dt) {
-  st.phase_start_box = st.box_length(dt);
-  st.phase_start_step = st.step;
-  st.phase = ph.phase;
-  st.strain_rate = ph.rate;
-  st.phase_steps = ph.steps;
 }
 
 SeriesAttributes attributes(const Profile& p, const State& st) {
@@ -87,91 +88,203 @@ SeriesAttributes attributes(const Profile& p, const State& st) {
   return a;
 }
 
-// Is a series row due at the current step of the compression phase?
-bool output_due(const Profile& p, const State& st, double solid, double dt) {
-  const std::int64_t in_phase = st.step - st.phase_start_step;
-  if (in_phase == 0 || in_phase == st.phase_steps - 1) return true;
-  const double L = st.box_length(dt);
-  const double phi = solid / (L * L * L);
-  const double sign = p.protocol.rate < 0 ? 1 : -1;
-  return sign * (phi - st.series.next_output_phi) >= 0;
-}
+// Advances a State through the rest of the protocol.
+class Driver {
+ public:
+  Driver(const Profile& profile, RunDirectory& run, State& st, SeriesWriter& series)
+      : profile_(profile), run_(run), st_(st), series_(series), engine_(profile, st), phases_(plan(profile)),
+        dt_(profile.dt()), solid_(solid_volume(st.particles)) {
+    for (const PhasePlan& ph : phases_) total_steps_ += ph.steps;
+  }
 
-void schedule_next_output(const Profile& p, State& st, double phi) {
-  const double sign = p.protocol.rate < 0 ? 1 : -1, every = p.output.every_phi;
-  const double levels = std::floor(sign * (phi - p.protocol.phi_start) / every + 1e-9) + 1;
-  st.series.next_output_phi = p.protocol.phi_start + sign * every * levels;
+  void enter(Phase phase) {
+    const PhasePlan& ph = phases_[static_cast<std::size_t>(phase)];
+    st_.phase_start_box = st_.box_length(dt_);
+    st_.phase_start_step = st_.step;
+    st_.phase = ph.phase;
+    st_.strain_rate = ph.rate;
+    st_.phase_steps = ph.steps;
+    if (phase == Phase::Compression) schedule_next_output(profile_.protocol.phi_start);
+    run_.log(format("phase %s: %lld steps from phi = %.4f", phase_name(phase), static_cast<long long>(ph.steps), phi()));
+  }
+
+  void checkpoint() {
+    series_.flush(true);  // the series holds every row the checkpoint counts, on disk
+    write_checkpoint(run_.path(), st_, profile_.resolved);
+    last_checkpoint_step_ = st_.step;
+    last_checkpoint_ = Clock::now();
+  }
+
+  CampaignResult run() {
+    install_stop_handlers();
+    const auto start = Clock::now();
+    const std::int64_t first_step = st_.step;
+    last_checkpoint_ = last_flush_ = last_progress_ = start;
+    steps_at_progress_ = first_step;
+    CampaignResult r;
+    while (st_.phase != Phase::Done) {
+      while (!st_.phase_done()) {
+        advance();
+        if ((r.stopped_by = stop_requested())) break;
+      }
+      if (r.stopped_by) break;
+      if (st_.phase == Phase::Compression)
+        st_.phase = Phase::Done;
+      else
+        enter(static_cast<Phase>(static_cast<int>(st_.phase) + 1));
+    }
+    checkpoint();
+    r.steps = st_.step - first_step;
+    r.rows = series_.rows();
+    r.wall_seconds = seconds_since(start);
+    r.particle_steps_per_second =
+        static_cast<double>(r.steps) * static_cast<double>(profile_.scene.particles) / r.wall_seconds;
+    if (r.stopped_by)
+      run_.log(format("stopped by %s at step %lld with a checkpoint; continue with: jamdem resume %s",
+                      signal_name(r.stopped_by), static_cast<long long>(st_.step), run_.path().c_str()));
+    else
+      run_.log(format("done: %lld steps, %lld rows in %s, %.3g particle-steps/s, %lld neighbour rebuilds",
+                      static_cast<long long>(st_.step), static_cast<long long>(r.rows), duration(r.wall_seconds).c_str(),
+                      r.particle_steps_per_second, static_cast<long long>(engine_.neighbours().builds)));
+    progress(true);
+    return r;
+  }
+
+ private:
+  double phi() const { return solid_ / std::pow(st_.box_length(dt_), 3); }
+
+  // Is a series row due at the current step of the compression phase?
+  bool output_due() const {
+    if (st_.phase != Phase::Compression) return false;
+    const std::int64_t in_phase = st_.step - st_.phase_start_step;
+    if (in_phase == 0 || in_phase == st_.phase_steps - 1) return true;
+    const double sign = profile_.protocol.rate < 0 ? 1 : -1;
+    return sign * (phi() - st_.series.next_output_phi) >= 0;
+  }
+
+  void schedule_next_output(double phi) {
+    const double sign = profile_.protocol.rate < 0 ? 1 : -1, every = profile_.output.every_phi;
+    const double levels = std::floor(sign * (phi - profile_.protocol.phi_start) / every + 1e-9) + 1;
+    st_.series.next_output_phi = profile_.protocol.phi_start + sign * every * levels;
+  }
+
+  void advance() {
+    const bool measure = output_due();
+    engine_.advance(measure);
+    const Output& o = profile_.output;
+    try {
+      if (measure) {
+        engine_.check_overlaps(0.5);
+        last_ = observe(profile_, engine_, st_.series);
+        series_.append(last_);
+        st_.series.rows = series_.rows();
+        schedule_next_output(last_.phi);
+      }
+      if (seconds_since(last_flush_) >= o.flush_every_s) {
+        series_.flush();
+        last_flush_ = Clock::now();
+      }
+    } catch (const h5::Error& e) {
+      throw h5::Error(std::string(e.what()) + ": could not write series.h5 (is the disk full or read-only?). "
+                      "The last checkpoint and the series up to it are intact: make room, then `jamdem resume " +
+                      run_.path().string() + "`");
+    }
+    if ((o.checkpoint_every_s > 0 && seconds_since(last_checkpoint_) >= o.checkpoint_every_s) ||
+        (o.checkpoint_every_steps > 0 && st_.step % o.checkpoint_every_steps == 0))
+      checkpoint();
+    if (seconds_since(last_progress_) >= o.progress_every_s) progress(false);
+  }
+
+  void progress(bool final) {
+    const double since = seconds_since(last_progress_);
+    const double steps_per_s = since > 0 ? static_cast<double>(st_.step - steps_at_progress_) / since : 0;
+    RunStatus s;
+    s.phase = phase_name(st_.phase);
+    s.step = st_.step;
+    s.total_steps = total_steps_;
+    s.phi = phi();
+    s.pressure = last_.pressure;
+    s.energy_ratio = last_.energy_ratio;
+    s.particle_steps_per_second = steps_per_s * static_cast<double>(profile_.scene.particles);
+    s.eta_seconds = steps_per_s > 0 ? static_cast<double>(total_steps_ - st_.step) / steps_per_s : 0;
+    s.last_checkpoint_step = last_checkpoint_step_;
+    s.pid = ::getpid();
+    s.updated = std::chrono::duration_cast<std::chrono::seconds>(std::chrono::system_clock::now().time_since_epoch()).count();
+    write_status(run_.path(), s);
+    if (!final)
+      run_.log(format("[%s] step %lld  phi %.5f  p %.4g  K %.3g  %.3g particle-steps/s  %.1f%%  ETA %s", s.phase.c_str(),
+                      static_cast<long long>(s.step), s.phi, s.pressure, s.energy_ratio, s.particle_steps_per_second,
+                      100.0 * static_cast<double>(s.step) / static_cast<double>(total_steps_),
+                      duration(s.eta_seconds).c_str()));
+    last_progress_ = Clock::now();
+    steps_at_progress_ = st_.step;
+  }
+
+  const Profile& profile_;
+  RunDirectory& run_;
+  State& st_;
+  SeriesWriter& series_;
+  Engine engine_;
+  std::vector<PhasePlan> phases_;
+  double dt_, solid_;
+  std::int64_t total_steps_ = 0;
+  Sample last_{};
+  Clock::time_point last_checkpoint_, last_flush_, last_progress_;
+  std::int64_t steps_at_progress_ = 0, last_checkpoint_step_ = -1;
+};
+
+void log_start(RunDirectory& run, const Profile& profile, const State& st, const char* what) {
+  const Collision small = collision(profile.scene.material, profile.scene.d_min(), profile.scene.d_min());
+  run.log(format("jamdem %s (%s): N = %lld, m3 = %.4f, t_c = %.6g, restitution = %.4f, dt = %.6g (t_c/%.4g), "
+                 "edot_v = %.4g, %d threads",
+                 kRevision, what, static_cast<long long>(profile.scene.particles), third_moment(st.particles),
+                 small.contact_time, small.restitution, profile.dt(), 1 / profile.numerics.dt_over_tc,
+                 profile.protocol.rate, omp_get_max_threads()));
 }
 
 }  // namespace
 
-CampaignResult run_campaign(const Profile& profile, const std::filesystem::path& out, bool overwrite) {
-  RunDirectory run(out, overwrite);
+CampaignResult run_campaign(const Profile& profile, const fs::path& out, bool overwrite) {
+  RunDirectory run(out, overwrite ? RunDirectory::Mode::Overwrite : RunDirectory::Mode::Create);
   run.write_profile(profile.resolved);
   State st = prepare(profile);
-  Engine engine(profile, st);
-  const double dt = profile.dt(), solid = solid_volume(st.particles);
-  const Collision small = collision(profile.scene.material, profile.scene.d_min(), profile.scene.d_min());
-  run.log(format("jamdem %s: N = %lld, m3 = %.4f, t_c = %.6g, restitution = %.4f, dt = %.6g (t_c/%.4g), "
-                 "edot_v = %.4g, %d threads",
-                 kRevision, static_cast<long long>(profile.scene.particles), third_moment(st.particles),
-                 small.contact_time, small.restitution, dt, 1 / profile.numerics.dt_over_tc, profile.protocol.rate,
-                 omp_get_max_threads()));
-
+  log_start(run, profile, st, "new run");
   SeriesWriter series((out / "series.h5").string(), attributes(profile, st));
-  const std::vector<PhasePlan> phases = plan(profile);
-  std::int64_t total_steps = 0;
-  for (const PhasePlan& ph : phases) total_steps += ph.steps;
+  Driver driver(profile, run, st, series);
+  driver.enter(Phase::Mix);
+  driver.checkpoint();  // so that a run killed at once can still be resumed
+  return driver.run();
+}
 
-  const auto start = Clock::now();
-  auto last_progress = start, last_flush = start;
-  std::int64_t steps_at_last_progress = 0;
-  Sample last{};
-  for (const PhasePlan& ph : phases) {
-    begin_phase(st, ph, dt);
-    run.log(format("phase %s: %lld steps from phi = %.4f", phase_name(ph.phase), static_cast<long long>(ph.steps),
-                   solid / std::pow(st.box_length(dt), 3)));
-    if (ph.phase == Phase::Compression) schedule_next_output(profile, st, profile.protocol.phi_start);
-    while (!st.phase_done()) {
-      const bool measure = ph.phase == Phase::Compression && output_due(profile, st, solid, dt);
-      engine.advance(measure);
-      if (measure) {
-        last = observe(profile, engine, st.series);
-        series.append(last);
-        st.series.rows = series.rows();
-        schedule_next_output(profile, st, last.phi);
-      }
-      const auto now = Clock::now();
-      if (std::chrono::duration<double>(now - last_flush).count() >= profile.output.flush_every_s) {
-        series.flush();
-        last_flush = now;
-      }
-      const double since = std::chrono::duration<double>(now - last_progress).count();
-      if (since >= profile.output.progress_every_s) {
-        const double rate = static_cast<double>(st.step - steps_at_last_progress) / since;
-        const double L = st.box_length(dt);
-        run.log(format("[%s] step %lld  phi %.5f  p %.4g  K %.3g  %.3g particle-steps/s  %.1f%%  ETA %s",
-                       phase_name(st.phase), static_cast<long long>(st.step), solid / (L * L * L), last.pressure,
-                       last.energy_ratio, rate * static_cast<double>(profile.scene.particles),
-                       100.0 * static_cast<double>(st.step) / static_cast<double>(total_steps),
-                       duration(static_cast<double>(total_steps - st.step) / rate).c_str()));
-        last_progress = now;
-        steps_at_last_progress = st.step;
-      }
-    }
+CampaignResult resume_campaign(const fs::path& out) {
+  RunDirectory run(out, RunDirectory::Mode::Resume);
+  const std::string text = run.read_profile();
+  const Profile profile = parse_profile(text, (out / "profile.toml").string());
+  const std::string series_path = (out / "series.h5").string();
+  const std::int64_t rows_on_disk = SeriesWriter::rows_in(series_path);
+  auto loaded = load_newest_checkpoint(
+      out, profile.resolved, [&](const std::string& why) { run.log("resume: " + why); },
+      [&](const State& st) {
+        return st.series.rows <= rows_on_disk
+                   ? std::string()
+                   : format("it counts %lld series rows but series.h5 holds %lld", static_cast<long long>(st.series.rows),
+                            static_cast<long long>(rows_on_disk));
+      });
+  if (!loaded)
+    throw CheckpointError("no intact checkpoint to resume from in '" + out.string() +
+                          "' (nothing was deleted); start again with `jamdem run --overwrite`");
+  State& st = loaded->state;
+  if (st.phase == Phase::Done) {
+    run.log("resume: " + out.string() + " is already complete (" + loaded->file.filename().string() + ")");
+    return {};
   }
-  st.phase = Phase::Done;
-  series.flush();
-
-  CampaignResult r;
-  r.steps = st.step;
-  r.rows = series.rows();
-  r.wall_seconds = std::chrono::duration<double>(Clock::now() - start).count();
-  r.particle_steps_per_second = static_cast<double>(st.step) * static_cast<double>(profile.scene.particles) / r.wall_seconds;
-  run.log(format("done: %lld steps, %lld rows in %s, %.3g particle-steps/s, %lld neighbour rebuilds",
-                 static_cast<long long>(r.steps), static_cast<long long>(r.rows), duration(r.wall_seconds).c_str(),
-                 r.particle_steps_per_second, static_cast<long long>(engine.neighbours().builds)));
-  return r;
+  log_start(run, profile, st, ("resume from " + loaded->file.filename().string()).c_str());
+  if (rows_on_disk > st.series.rows)
+    run.log(format("resume: cutting series.h5 back from %lld to %lld rows", static_cast<long long>(rows_on_disk),
+                   static_cast<long long>(st.series.rows)));
+  SeriesWriter series(series_path, st.series.rows);
+  Driver driver(profile, run, st, series);
+  return driver.run();
 }
 
 }  // namespace jamdem

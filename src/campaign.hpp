@@ -1,7 +1,9 @@
 #pragma once
 // The driver: prepares the state, walks it through the protocol's phases
-// (mix, fast compression, relax, compression at the profile's rate) and
-// hands each output step's sample to the series writer.
+// (mix, fast compression, relax, compression at the profile's rate), hands
+// each output step's sample to the series writer, and checkpoints. A resumed
+// run continues from the newest intact checkpoint, bit for bit as if it had
+// never stopped.
 #include <filesystem>
 
 #include "src/profile.hpp"
@@ -9,12 +11,14 @@
 namespace jamdem {
 
 struct CampaignResult {
-  std::int64_t steps = 0;
-  std::int64_t rows = 0;
+  std::int64_t steps = 0;  // steps done in this invocation
+  std::int64_t rows = 0;   // rows in the series
   double wall_seconds = 0;
   double particle_steps_per_second = 0;
+  int stopped_by = 0;  // the signal that stopped it, or 0 when it finished
 };
 
 CampaignResult run_campaign(const Profile& profile, const std::filesystem::path& out, bool overwrite);
+CampaignResult resume_campaign(const std::filesystem::path& out);
 
 }  // namespace jamdem

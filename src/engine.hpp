@@ -14,14 +14,26 @@
 #include "src/profile.hpp"
 #include "src/state.hpp"
 
+#include <stdexcept>
+
 namespace jamdem {
+
+// The state stopped making physical sense: non-finite positions, or
+// particles moving or overlapping by absurd amounts (a dt far too large,
+// a corrupted input). The message names the step and the particles.
+struct BlowUp : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
 
 class Engine {
  public:
   Engine(const Profile& profile, State& state);
 
-  // One step; with `measure`, record the observables' inputs at the current time.
+  // One step; with `measure`, record the observables' inputs at the current
+  // time. Throws BlowUp, before any further step, when the state has blown up.
   void advance(bool measure);
+  // Throw BlowUp if any overlap exceeds `limit` diameters (after a measuring step).
+  void check_overlaps(double limit) const;
   // Rebuild the neighbour list (and Morton order) now.
   void rebuild();
 

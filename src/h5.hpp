@@ -30,6 +30,7 @@ class Handle {
   hid_t get() const { return id_; }
   operator hid_t() const { return id_; }
   bool valid() const { return id_ >= 0; }
+  hid_t release() { return std::exchange(id_, -1); }
   void reset() {
     if (id_ >= 0 && close_) close_(id_);
     id_ = -1;

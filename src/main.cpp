@@ -7,6 +7,7 @@
 
 #include "src/campaign.hpp"
 #include "src/profile.hpp"
+#include "src/status.hpp"
 
 namespace fs = std::filesystem;
 
@@ -38,6 +39,15 @@ int main(int argc, char** argv) {
       ->take_all();
   run->add_flag("--overwrite", overwrite, "replace the output of an existing run directory");
 
+  std::string run_dir;
+  CLI::App* resume = app.add_subcommand("resume", "continue a stopped run from its newest intact checkpoint");
+  resume->add_option("run", run_dir, "run directory")->required();
+  resume->add_option("--threads", threads, "OpenMP threads (any number: the answers do not change)")
+      ->check(CLI::PositiveNumber);
+
+  CLI::App* status = app.add_subcommand("status", "show where a run stands");
+  status->add_option("run", run_dir, "run directory")->required();
+
   CLI::App* keys = app.add_subcommand("keys", "print every profile key as a Markdown table");
 
   CLI11_PARSE(app, argc, argv);
@@ -46,10 +56,18 @@ int main(int argc, char** argv) {
       std::cout << jamdem::profile_reference();
       return 0;
     }
+    if (*status) {
+      std::cout << jamdem::describe_run(run_dir);
+      return 0;
+    }
+    if (threads > 0) omp_set_num_threads(threads);
+    if (*resume) {
+      jamdem::resume_campaign(run_dir);
+      return 0;
+    }
     if (profile_path.empty()) profile_path = default_profile();
     const jamdem::Profile profile = jamdem::load_profile(profile_path, overrides);
     if (out.empty()) out = (fs::path("runs") / fs::path(profile_path).stem()).string();
-    if (threads > 0) omp_set_num_threads(threads);
     jamdem::run_campaign(profile, out, overwrite);
   } catch (const std::exception& e) {
     std::cerr << "jamdem: error: " << e.what() << '\n';

@@ -48,6 +48,8 @@ const Key kKeys[] = {
     {"output.flush_every_s", Kind::Real, "10.0", "flush the series to disk at least this often (wall s)"},
     {"output.progress_every_s", Kind::Real, "5.0", "progress line on stderr this often (wall s)"},
     {"output.elastic_K0", Kind::Real, "4e-7", "bulk modulus is reported only while E_k/E_p < K0"},
+    {"output.checkpoint_every_s", Kind::Real, "600.0", "checkpoint at least this often (wall s); 0: never by time"},
+    {"output.checkpoint_every_steps", Kind::Integer, "0", "checkpoint every this many steps; 0: never by steps"},
 };
 
 const Key* find_key(const std::string& path) {
@@ -287,6 +289,11 @@ Profile parse_profile(const std::string& text, const std::string& source,
   check.require(o.progress_every_s > 0, "output.progress_every_s", "must be positive");
   o.elastic_K0 = number(t, "output.elastic_K0");
   check.require(o.elastic_K0 > 0, "output.elastic_K0", "must be positive");
+
+  o.checkpoint_every_s = number(t, "output.checkpoint_every_s");
+  check.require(o.checkpoint_every_s >= 0, "output.checkpoint_every_s", "must be zero (off) or positive");
+  o.checkpoint_every_steps = t.at_path("output.checkpoint_every_steps").value<std::int64_t>().value();
+  check.require(o.checkpoint_every_steps >= 0, "output.checkpoint_every_steps", "must be zero (off) or positive");
 
   std::ostringstream resolved;
   resolved << toml::toml_formatter(t) << "\n";

@@ -49,6 +49,8 @@ struct Output {
   double flush_every_s = 0;
   double progress_every_s = 0;
   double elastic_K0 = 0;  // bulk modulus only while K < K0
+  double checkpoint_every_s = 0;         // 0: off
+  std::int64_t checkpoint_every_steps = 0;  // 0: off
 };
 
 struct Profile {

@@ -1,9 +1,11 @@
 #pragma once
 // A run directory: RUN/profile.toml (the resolved profile), RUN/log.txt (the
-// progress log) and RUN/series.h5. Opening one never touches what is on disk
-// until every check has passed.
+// progress log), RUN/series.h5, RUN/checkpoint-*.h5, RUN/status.toml and
+// RUN/lock. Opening one takes the lock (one writer per directory) and never
+// touches what is on disk until every check has passed.
 #include <filesystem>
 #include <fstream>
+#include <stdexcept>
 #include <string>
 
 namespace jamdem {
@@ -14,20 +16,28 @@ struct RunDirectoryError : std::runtime_error {
 
 class RunDirectory {
  public:
-  // Create RUN for a new run. An existing RUN holding files is refused
-  // unless `overwrite`, which replaces jamdem's own files there and nothing else.
-  RunDirectory(const std::filesystem::path& path, bool overwrite);
+  enum class Mode { Create, Overwrite, Resume };
+  // Create: RUN must be absent or empty. Overwrite: jamdem's own files in
+  // RUN are replaced, nothing else. Resume: RUN must hold a run.
+  RunDirectory(const std::filesystem::path& path, Mode mode);
+  ~RunDirectory();
+  RunDirectory(const RunDirectory&) = delete;
+  RunDirectory& operator=(const RunDirectory&) = delete;
 
   const std::filesystem::path& path() const { return path_; }
   std::filesystem::path file(const char* name) const { return path_ / name; }
   void write_profile(const std::string& resolved) const;
+  std::string read_profile() const;
   // A line on stderr and in log.txt.
   void log(const std::string& line);
 
-  static constexpr const char* kOwnFiles[] = {"profile.toml", "log.txt", "series.h5"};
+  // Is a process holding RUN's lock (a run or resume in progress)?
+  static bool locked(const std::filesystem::path& path);
 
  private:
+  void lock();
   std::filesystem::path path_;
+  int lock_fd_ = -1;
   std::ofstream log_;
 };
 

@@ -1,5 +1,9 @@
 #include "src/series_writer.hpp"
 
+#include <unistd.h>
+
+#include <algorithm>
+
 
 namespace jamdem {
 
@@ -64,12 +68,70 @@ SeriesWriter::SeriesWriter(const std::string& path, const SeriesAttributes& attr
     h5::Handle dcpl(h5::check(H5Pcreate(H5P_DATASET_CREATE), "dataset creation list"), H5Pclose);
     h5::check(H5Pset_chunk(dcpl, rank, chunk), "chunking");
     const hid_t type = spec.integer ? H5T_NATIVE_INT64 : H5T_NATIVE_DOUBLE;
-    h5::Handle ds(h5::check(H5Dcreate2(group, spec.name, type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT),
-                            std::string("create /series/") + spec.name),
-                  H5Dclose);
-    columns_.push_back({spec.name, std::move(ds), spec.width, spec.integer});
+    h5::check(H5Dclose(h5::check(H5Dcreate2(group, spec.name, type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT),
+                                 std::string("create /series/") + spec.name)),
+              "close");
+  }
+  open_columns();
+  h5::check(H5Fstart_swmr_write(file_), "start single-writer/multiple-reader mode on " + path);
+}
+
+namespace {
+
+// Open a series file for writing. A writer killed in single-writer/multiple-
+// reader mode leaves the file marked as still open; that mark is cleared
+// here, the file itself is consistent (which is what the mode is for).
+h5::Handle open_for_writing(const std::string& path) {
+  h5::quiet();
+  h5::Handle fapl(h5::check(H5Pcreate(H5P_FILE_ACCESS), "file access list"), H5Pclose);
+  h5::check(H5Pset_libver_bounds(fapl, H5F_LIBVER_LATEST, H5F_LIBVER_LATEST), "library version bounds");
+  hid_t id = H5Fopen(path.c_str(), H5F_ACC_RDWR, fapl);
+  if (id < 0) {
+    hbool_t clear = true;
+    h5::check(H5Pset(fapl, "clear_status_flags", &clear), "clear the open-for-writing mark");
+    id = H5Fopen(path.c_str(), H5F_ACC_RDWR, fapl);
+  }
+  return h5::Handle(h5::check(id, "open " + path + " for writing"), H5Fclose);
+}
+
+}  // namespace
+
+SeriesWriter::SeriesWriter(const std::string& path, std::int64_t rows) : path_(path), rows_(rows) {
+  file_ = open_for_writing(path);
+  open_columns();
+  for (Column& c : columns_) {
+    const hsize_t extent[3] = {static_cast<hsize_t>(rows), 3, 3};
+    h5::check(H5Dset_extent(c.dataset, extent), "cut back /series/" + c.name + " in " + path);
   }
   h5::check(H5Fstart_swmr_write(file_), "start single-writer/multiple-reader mode on " + path);
+}
+
+void SeriesWriter::open_columns() {
+  for (const ColumnSpec& spec : kColumns) {
+    const std::string name = std::string("series/") + spec.name;
+    columns_.push_back({spec.name,
+                        h5::Handle(h5::check(H5Dopen2(file_, name.c_str(), H5P_DEFAULT), "open /" + name + " in " + path_),
+                                   H5Dclose),
+                        spec.width, spec.integer});
+  }
+}
+
+std::int64_t SeriesWriter::rows_in(const std::string& path) {
+  h5::quiet();
+  h5::Handle fapl(h5::check(H5Pcreate(H5P_FILE_ACCESS), "file access list"), H5Pclose);
+  hbool_t clear = true;  // read a file a killed writer left marked open
+  H5Pset(fapl, "clear_status_flags", &clear);
+  h5::Handle file(h5::check(H5Fopen(path.c_str(), H5F_ACC_RDONLY, fapl), "open " + path), H5Fclose);
+  std::int64_t rows = -1;
+  for (const ColumnSpec& spec : kColumns) {
+    const std::string name = std::string("series/") + spec.name;
+    h5::Handle ds(h5::check(H5Dopen2(file, name.c_str(), H5P_DEFAULT), "open /" + name), H5Dclose);
+    h5::Handle space(h5::check(H5Dget_space(ds), "dataspace"), H5Sclose);
+    hsize_t dims[3] = {0, 0, 0};
+    H5Sget_simple_extent_dims(space, dims, nullptr);
+    rows = rows < 0 ? static_cast<std::int64_t>(dims[0]) : std::min(rows, static_cast<std::int64_t>(dims[0]));
+  }
+  return rows;
 }
 
 SeriesWriter::~SeriesWriter() {
@@ -93,6 +155,12 @@ void SeriesWriter::append(const Sample& s) {
   ++rows_;
 }
 
-void SeriesWriter::flush() { h5::check(H5Fflush(file_, H5F_SCOPE_GLOBAL), "flush " + path_); }
+void SeriesWriter::flush(bool durable) {
+  h5::check(H5Fflush(file_, H5F_SCOPE_GLOBAL), "flush " + path_);
+  if (!durable) return;
+  void* handle = nullptr;
+  h5::check(H5Fget_vfd_handle(file_, H5P_DEFAULT, &handle), "file handle of " + path_);
+  if (::fsync(*static_cast<int*>(handle)) != 0) throw h5::Error("cannot sync " + path_ + " to disk");
+}
 
 }  // namespace jamdem

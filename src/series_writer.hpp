@@ -24,12 +24,18 @@ class SeriesWriter {
  public:
   // Create a new file (it must not exist).
   SeriesWriter(const std::string& path, const SeriesAttributes& attributes);
+  // Reopen an existing file, cut back to its first `rows` rows (a resume:
+  // whatever was written after the checkpoint goes).
+  SeriesWriter(const std::string& path, std::int64_t rows);
   ~SeriesWriter();
+  // Complete rows in an existing file (rows every dataset has).
+  static std::int64_t rows_in(const std::string& path);
   SeriesWriter(const SeriesWriter&) = delete;
   SeriesWriter& operator=(const SeriesWriter&) = delete;
 
   void append(const Sample& s);
-  void flush();
+  // Flush to the operating system; `durable` also waits for the disk.
+  void flush(bool durable = false);
   std::int64_t rows() const { return rows_; }
 
  private:
@@ -39,6 +45,7 @@ class SeriesWriter {
     int width;  // values per row: 1, or 9 for the stress tensor
     bool integer;
   };
+  void open_columns();
   std::string path_;
   h5::Handle file_;
   std::vector<Column> columns_;

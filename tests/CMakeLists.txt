@@ -11,9 +11,13 @@ add_executable(jamdem_tests
   test_rattlers.cpp
   test_cells.cpp
   test_profile.cpp
-  test_determinism.cpp)
+  test_determinism.cpp
+  test_resume.cpp
+  test_disk_faults.cpp)
 target_link_libraries(jamdem_tests PRIVATE jamdem_core GTest::gtest_main)
-target_compile_definitions(jamdem_tests PRIVATE JAMDEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_compile_definitions(jamdem_tests PRIVATE JAMDEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                                                JAMDEM_BINARY="$<TARGET_FILE:jamdem>")
+add_dependencies(jamdem_tests jamdem)
 # Passive waiting: ctest -j runs several multi-threaded tests on few cores,
 # where spinning OpenMP barriers would starve each other.
 set(test_environment ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")

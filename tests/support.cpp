@@ -1,7 +1,12 @@
 #include "tests/support.hpp"
 
-#include <cmath>
+#include <gtest/gtest.h>
+#include <hdf5.h>
 
+#include <cmath>
+#include <cstring>
+
+#include "src/h5.hpp"
 #include "src/prepare.hpp"
 
 namespace jamdem::test {
@@ -74,6 +79,39 @@ Reference brute_force_forces(const State& st, const ContactLaw& law, double L, d
       ref.fz[i] += f * n_hat[2], ref.fz[j] -= f * n_hat[2];
     }
   return ref;
+}
+
+std::map<std::string, std::vector<char>> read_series(const std::filesystem::path& file) {
+  h5::quiet();
+  h5::Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+  hbool_t clear = true;  // a file left marked open by a killed writer
+  H5Pset(fapl, "clear_status_flags", &clear);
+  h5::Handle f(h5::check(H5Fopen(file.c_str(), H5F_ACC_RDONLY, fapl), "open " + file.string()), H5Fclose);
+  h5::Handle g(h5::check(H5Gopen2(f, "series", H5P_DEFAULT), "open /series"), H5Gclose);
+  std::map<std::string, std::vector<char>> out;
+  hsize_t count = 0;
+  H5Gget_num_objs(g, &count);
+  for (hsize_t k = 0; k < count; ++k) {
+    char name[128];
+    H5Gget_objname_by_idx(g, k, name, sizeof name);
+    h5::Handle d(h5::check(H5Dopen2(g, name, H5P_DEFAULT), name), H5Dclose);
+    h5::Handle type(H5Dget_type(d), H5Tclose);
+    h5::Handle space(H5Dget_space(d), H5Sclose);
+    std::vector<char> bytes(H5Sget_simple_extent_npoints(space) * H5Tget_size(type));
+    h5::check(H5Dread(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, bytes.data()), name);
+    out[name] = std::move(bytes);
+  }
+  return out;
+}
+
+void expect_identical_series(const std::map<std::string, std::vector<char>>& a,
+                             const std::map<std::string, std::vector<char>>& b, const std::string& what) {
+  ASSERT_EQ(a.size(), b.size());
+  for (const auto& [name, bytes] : a) {
+    ASSERT_EQ(b.at(name).size(), bytes.size()) << "/series/" << name << " has another length " << what;
+    EXPECT_EQ(std::memcmp(b.at(name).data(), bytes.data(), bytes.size()), 0)
+        << "/series/" << name << " differs " << what;
+  }
 }
 
 }  // namespace jamdem::test

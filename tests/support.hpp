@@ -1,6 +1,8 @@
 #pragma once
 // Helpers shared by the tests: profiles from text, hand-built states, and an
 // independent O(N^2) reference for the contact forces.
+#include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -27,5 +29,12 @@ struct Reference {
   long contacts = 0;
 };
 Reference brute_force_forces(const State& st, const ContactLaw& law, double L, double dt);
+
+// Every dataset under /series of a series file, as raw bytes.
+std::map<std::string, std::vector<char>> read_series(const std::filesystem::path& file);
+
+// Expect two series to hold the same rows, bit for bit.
+void expect_identical_series(const std::map<std::string, std::vector<char>>& a,
+                             const std::map<std::string, std::vector<char>>& b, const std::string& what);
 
 }  // namespace jamdem::test

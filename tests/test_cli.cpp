@@ -91,4 +91,26 @@ TEST_F(Cli, ExistingRunDirectoryIsNotTouched) {
   EXPECT_EQ(read(dir / "run" / "series.h5"), "precious");
 }
 
+TEST_F(Cli, BlowUpIsCaughtAndNamedAndTheLastCheckpointKept) {
+  // dt = 0.7 t_c is beyond even the two-sphere limit (2/pi t_c): collisions explode.
+  const Result r = jamdem("run " + tiny() + " --set numerics.dt_over_tc=0.7 --set numerics.force_dt=true --out " +
+                          (dir / "run").string());
+  EXPECT_NE(r.status, 0);
+  EXPECT_TRUE(r.output.find("blew up before step") != std::string::npos ||
+              r.output.find("overlap of") != std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("particles"), std::string::npos) << r.output;
+  EXPECT_TRUE(fs::exists(dir / "run" / "checkpoint-000000000000.h5"));  // the last good state
+}
+
+TEST_F(Cli, StatusDescribesARun) {
+  ASSERT_EQ(jamdem("run " + tiny() + " --out " + (dir / "run").string()).status, 0);
+  const Result r = jamdem("status " + (dir / "run").string());
+  EXPECT_EQ(r.status, 0);
+  EXPECT_NE(r.output.find("not running"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("phase done"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("last checkpoint"), std::string::npos) << r.output;
+  EXPECT_NE(jamdem("status " + dir.string()).status, 0);  // not a run directory
+}
+
 }  // namespace

@@ -2,39 +2,18 @@
 // another neighbour skin (so other rebuild times and memory orders), writes
 // bitwise-identical series.
 #include <gtest/gtest.h>
-#include <hdf5.h>
 #include <omp.h>
 
 #include <cstring>
 #include <filesystem>
 
 #include "src/campaign.hpp"
-#include "src/h5.hpp"
+#include "tests/support.hpp"
 
 namespace jamdem::test {
 namespace {
 
 namespace fs = std::filesystem;
-
-// Every dataset under /series, as raw bytes.
-std::map<std::string, std::vector<char>> read_series(const fs::path& file) {
-  h5::Handle f(h5::check(H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "open"), H5Fclose);
-  h5::Handle g(h5::check(H5Gopen2(f, "series", H5P_DEFAULT), "open /series"), H5Gclose);
-  std::map<std::string, std::vector<char>> out;
-  hsize_t count = 0;
-  H5Gget_num_objs(g, &count);
-  for (hsize_t k = 0; k < count; ++k) {
-    char name[128];
-    H5Gget_objname_by_idx(g, k, name, sizeof name);
-    h5::Handle d(h5::check(H5Dopen2(g, name, H5P_DEFAULT), name), H5Dclose);
-    h5::Handle type(H5Dget_type(d), H5Tclose);
-    h5::Handle space(H5Dget_space(d), H5Sclose);
-    std::vector<char> bytes(H5Sget_simple_extent_npoints(space) * H5Tget_size(type));
-    h5::check(H5Dread(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, bytes.data()), name);
-    out[name] = std::move(bytes);
-  }
-  return out;
-}
 
 const char* kShortCampaign = R"(
 [scene]
@@ -63,12 +42,7 @@ class Determinism : public ::testing::Test {
   static void expect_identical(const std::map<std::string, std::vector<char>>& a,
                                const std::map<std::string, std::vector<char>>& b, const std::string& what) {
     ASSERT_GE(a.at("step").size() / 8, 40u);
-    ASSERT_EQ(a.size(), b.size());
-    for (const auto& [name, bytes] : a) {
-      ASSERT_EQ(b.at(name).size(), bytes.size()) << name;
-      EXPECT_EQ(std::memcmp(b.at(name).data(), bytes.data(), bytes.size()), 0)
-          << "/series/" << name << " differs " << what;
-    }
+    expect_identical_series(a, b, what);
   }
 };
 

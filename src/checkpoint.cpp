@@ -1,0 +1,262 @@
+#include "src/checkpoint.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstring>
+
+#include "src/h5.hpp"
+
+namespace jamdem {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr std::int64_t kFormat = 1;
+
+// FNV-1a, 64 bit, over everything a checkpoint holds.
+struct Hash {
+  std::uint64_t value = 0xcbf29ce484222325ull;
+  void add(const void* data, std::size_t bytes) {
+    const auto* p = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < bytes; ++i) value = (value ^ p[i]) * 0x100000001b3ull;
+  }
+  template <class T>
+  void add(const T& v) {
+    add(&v, sizeof v);
+  }
+};
+
+// The particle arrays of a checkpoint, in id order.
+struct Columns {
+  std::vector<std::vector<double>> reals;       // sx sy sz dsx dsy dsz diameter inv_mass
+  std::vector<std::vector<std::int32_t>> images;  // imx imy imz
+};
+const char* kRealNames[] = {"sx", "sy", "sz", "dsx", "dsy", "dsz", "diameter", "inv_mass"};
+const char* kImageNames[] = {"imx", "imy", "imz"};
+
+Columns columns_of(const State& st) {
+  const Particles& p = st.particles;
+  const std::vector<std::uint32_t> index = p.index_of_id();
+  const AlignedVector<double>* reals[] = {&p.sx, &p.sy, &p.sz, &p.dsx, &p.dsy, &p.dsz, &p.diameter, &p.inv_mass};
+  const AlignedVector<std::int32_t>* images[] = {&p.imx, &p.imy, &p.imz};
+  Columns c;
+  for (const auto* a : reals) {
+    c.reals.emplace_back(p.size());
+    for (std::size_t k = 0; k < p.size(); ++k) c.reals.back()[k] = (*a)[index[k]];
+  }
+  for (const auto* a : images) {
+    c.images.emplace_back(p.size());
+    for (std::size_t k = 0; k < p.size(); ++k) c.images.back()[k] = (*a)[index[k]];
+  }
+  return c;
+}
+
+// The scalars of a State, named, in one fixed order (hashed in this order).
+struct Scalars {
+  std::vector<std::pair<const char*, std::int64_t>> integers;
+  std::vector<std::pair<const char*, double>> reals;
+};
+Scalars scalars_of(const State& st) {
+  return {{{"step", st.step},
+           {"phase", static_cast<std::int64_t>(st.phase)},
+           {"phase_start_step", st.phase_start_step},
+           {"phase_steps", st.phase_steps},
+           {"series_rows", st.series.rows},
+           {"series_has_previous", st.series.has_previous}},
+          {{"phase_start_box", st.phase_start_box},
+           {"strain_rate", st.strain_rate},
+           {"series_next_output_phi", st.series.next_output_phi},
+           {"series_previous_pressure", st.series.previous_pressure},
+           {"series_previous_box_length", st.series.previous_box_length},
+           {"series_previous_energy_ratio", st.series.previous_energy_ratio}}};
+}
+
+std::uint64_t content_hash(const Columns& c, const Scalars& s, const std::array<std::uint64_t, 4>& rng,
+                           const std::string& profile) {
+  Hash h;
+  for (const auto& v : c.reals) h.add(v.data(), v.size() * sizeof(double));
+  for (const auto& v : c.images) h.add(v.data(), v.size() * sizeof(std::int32_t));
+  for (const auto& [name, v] : s.integers) h.add(v);
+  for (const auto& [name, v] : s.reals) h.add(v);
+  h.add(rng.data(), sizeof rng);
+  h.add(profile.data(), profile.size());
+  return h.value;
+}
+
+void write_dataset(hid_t file, const char* name, hid_t type, hsize_t n, const void* data) {
+  h5::Handle space(h5::check(H5Screate_simple(1, &n, nullptr), "dataspace"), H5Sclose);
+  h5::Handle dcpl(h5::check(H5Pcreate(H5P_DATASET_CREATE), "dataset creation"), H5Pclose);
+  const hsize_t chunk = std::max<hsize_t>(n, 1);
+  h5::check(H5Pset_chunk(dcpl, 1, &chunk), "chunk");
+  h5::check(H5Pset_fletcher32(dcpl), "fletcher32");
+  h5::Handle ds(h5::check(H5Dcreate2(file, name, type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT), name), H5Dclose);
+  h5::check(H5Dwrite(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), std::string("write ") + name);
+}
+
+template <class T>
+std::vector<T> read_dataset(hid_t file, const char* name, hid_t type, std::size_t n) {
+  h5::Handle ds(h5::check(H5Dopen2(file, name, H5P_DEFAULT), std::string("open dataset ") + name), H5Dclose);
+  h5::Handle space(h5::check(H5Dget_space(ds), "dataspace"), H5Sclose);
+  if (static_cast<std::size_t>(H5Sget_simple_extent_npoints(space)) != n)
+    throw CheckpointError(std::string("dataset ") + name + " has the wrong length");
+  std::vector<T> v(n);
+  h5::check(H5Dread(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()),
+            std::string("read ") + name + " (checksum)");
+  return v;
+}
+
+template <class T>
+T read_attribute(hid_t object, const char* name, hid_t type) {
+  h5::Handle a(h5::check(H5Aopen(object, name, H5P_DEFAULT), std::string("attribute ") + name), H5Aclose);
+  T v{};
+  h5::check(H5Aread(a, type, &v), std::string("read attribute ") + name);
+  return v;
+}
+
+std::string read_text_attribute(hid_t object, const char* name) {
+  h5::Handle a(h5::check(H5Aopen(object, name, H5P_DEFAULT), std::string("attribute ") + name), H5Aclose);
+  h5::Handle type(h5::check(H5Aget_type(a), "type"), H5Tclose);
+  std::string s(H5Tget_size(type), '\0');
+  h5::check(H5Aread(a, type, s.data()), std::string("read attribute ") + name);
+  s.resize(std::strlen(s.c_str()));
+  return s;
+}
+
+void sync_path(const fs::path& p, int flags) {
+  const int fd = ::open(p.c_str(), flags);
+  if (fd < 0) throw CheckpointError("cannot open " + p.string() + " to sync: " + std::strerror(errno));
+  const int rc = ::fsync(fd);
+  ::close(fd);
+  if (rc != 0) throw CheckpointError("cannot sync " + p.string() + ": " + std::strerror(errno));
+}
+
+std::int64_t step_of(const fs::path& p) {
+  const std::string name = p.filename().string();  // checkpoint-<step>.h5
+  return std::stoll(name.substr(11, name.size() - 14));
+}
+
+}  // namespace
+
+std::vector<fs::path> list_checkpoints(const fs::path& run) {
+  std::vector<fs::path> out;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(run, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("checkpoint-", 0) == 0 && name.size() > 14 && name.ends_with(".h5") &&
+        name.find_first_not_of("0123456789", 11) == name.size() - 3)
+      out.push_back(e.path());
+  }
+  std::sort(out.begin(), out.end(), [](const fs::path& a, const fs::path& b) { return step_of(a) > step_of(b); });
+  return out;
+}
+
+fs::path write_checkpoint(const fs::path& run, const State& st, const std::string& profile, int keep) {
+  h5::quiet();
+  char name[64];
+  std::snprintf(name, sizeof name, "checkpoint-%012lld.h5", static_cast<long long>(st.step));
+  const fs::path final_path = run / name, tmp = run / (std::string(name) + ".tmp");
+  const Columns c = columns_of(st);
+  const Scalars s = scalars_of(st);
+  const std::array<std::uint64_t, 4> rng = st.rng.state();
+  try {
+    h5::Handle file(h5::check(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT),
+                              "create " + tmp.string()),
+                    H5Fclose);
+    const hsize_t n = st.particles.size();
+    for (std::size_t k = 0; k < c.reals.size(); ++k)
+      write_dataset(file, kRealNames[k], H5T_NATIVE_DOUBLE, n, c.reals[k].data());
+    for (std::size_t k = 0; k < c.images.size(); ++k)
+      write_dataset(file, kImageNames[k], H5T_NATIVE_INT32, n, c.images[k].data());
+    write_dataset(file, "rng", H5T_NATIVE_UINT64, 4, rng.data());
+    h5::write_attribute(file, "format", kFormat);
+    h5::write_attribute(file, "particles", static_cast<std::int64_t>(n));
+    for (const auto& [k, v] : s.integers) h5::write_attribute(file, k, v);
+    for (const auto& [k, v] : s.reals) h5::write_attribute(file, k, v);
+    h5::write_attribute(file, "profile", profile);
+    h5::write_attribute(file, "content_hash", static_cast<std::int64_t>(content_hash(c, s, rng, profile)));
+    h5::check(H5Fflush(file, H5F_SCOPE_GLOBAL), "flush " + tmp.string());
+    h5::check(H5Fclose(file.release()), "close " + tmp.string());
+    sync_path(tmp, O_RDONLY);
+  } catch (const std::exception& e) {
+    std::error_code ec;
+    fs::remove(tmp, ec);
+    throw CheckpointError("could not write checkpoint " + final_path.string() + " (" + e.what() +
+                          "): is the disk full or the directory read-only? The previous checkpoints are intact");
+  }
+  std::error_code ec;
+  fs::rename(tmp, final_path, ec);
+  if (ec) throw CheckpointError("could not rename " + tmp.string() + ": " + ec.message());
+  sync_path(run, O_RDONLY | O_DIRECTORY);
+  const std::vector<fs::path> all = list_checkpoints(run);
+  for (std::size_t k = static_cast<std::size_t>(keep); k < all.size(); ++k) fs::remove(all[k], ec);
+  return final_path;
+}
+
+State read_checkpoint(const fs::path& file_path, const std::string& profile) {
+  h5::quiet();
+  try {
+    h5::Handle file(h5::check(H5Fopen(file_path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "open"), H5Fclose);
+    if (read_attribute<std::int64_t>(file, "format", H5T_NATIVE_INT64) != kFormat)
+      throw CheckpointError("written by an incompatible version of jamdem");
+    const std::string stored_profile = read_text_attribute(file, "profile");
+    if (stored_profile != profile)
+      throw CheckpointError("it belongs to another profile than RUN/profile.toml");
+    const auto n = static_cast<std::size_t>(read_attribute<std::int64_t>(file, "particles", H5T_NATIVE_INT64));
+    State st;
+    Particles& p = st.particles;
+    p.resize(n);  // id order: id[i] = i
+    AlignedVector<double>* reals[] = {&p.sx, &p.sy, &p.sz, &p.dsx, &p.dsy, &p.dsz, &p.diameter, &p.inv_mass};
+    AlignedVector<std::int32_t>* images[] = {&p.imx, &p.imy, &p.imz};
+    for (std::size_t k = 0; k < 8; ++k) {
+      const auto v = read_dataset<double>(file, kRealNames[k], H5T_NATIVE_DOUBLE, n);
+      std::copy(v.begin(), v.end(), reals[k]->begin());
+    }
+    for (std::size_t k = 0; k < 3; ++k) {
+      const auto v = read_dataset<std::int32_t>(file, kImageNames[k], H5T_NATIVE_INT32, n);
+      std::copy(v.begin(), v.end(), images[k]->begin());
+    }
+    const auto rng = read_dataset<std::uint64_t>(file, "rng", H5T_NATIVE_UINT64, 4);
+    st.rng.set_state({rng[0], rng[1], rng[2], rng[3]});
+    auto integer = [&](const char* k) { return read_attribute<std::int64_t>(file, k, H5T_NATIVE_INT64); };
+    auto real = [&](const char* k) { return read_attribute<double>(file, k, H5T_NATIVE_DOUBLE); };
+    st.step = integer("step");
+    st.phase = static_cast<Phase>(integer("phase"));
+    st.phase_start_step = integer("phase_start_step");
+    st.phase_steps = integer("phase_steps");
+    st.series.rows = integer("series_rows");
+    st.series.has_previous = integer("series_has_previous") != 0;
+    st.phase_start_box = real("phase_start_box");
+    st.strain_rate = real("strain_rate");
+    st.series.next_output_phi = real("series_next_output_phi");
+    st.series.previous_pressure = real("series_previous_pressure");
+    st.series.previous_box_length = real("series_previous_box_length");
+    st.series.previous_energy_ratio = real("series_previous_energy_ratio");
+    const auto stored = static_cast<std::uint64_t>(integer("content_hash"));
+    if (stored != content_hash(columns_of(st), scalars_of(st), st.rng.state(), profile))
+      throw CheckpointError("its content hash does not match (the file is corrupted)");
+    return st;
+  } catch (const h5::Error& e) {
+    throw CheckpointError(std::string("unreadable: ") + e.what() + " (truncated or corrupted)");
+  }
+}
+
+std::optional<Loaded> load_newest_checkpoint(const fs::path& run, const std::string& profile,
+                                             const std::function<void(const std::string&)>& report,
+                                             const std::function<std::string(const State&)>& accept) {
+  for (const fs::path& file : list_checkpoints(run)) {
+    try {
+      State st = read_checkpoint(file, profile);
+      const std::string why_not = accept(st);
+      if (why_not.empty()) return Loaded{std::move(st), file};
+      report("passing over " + file.filename().string() + ": " + why_not);
+    } catch (const CheckpointError& e) {
+      report("passing over " + file.filename().string() + ": " + e.what());
+    }
+  }
+  return std::nullopt;
+}
+
+}  // namespace jamdem

@@ -1,0 +1,29 @@
+#pragma once
+// RUN/status.toml: where a run stands, rewritten atomically at every progress
+// line, read by `jamdem status`.
+#include <cstdint>
+#include <filesystem>
+#include <string>
+
+namespace jamdem {
+
+struct RunStatus {
+  std::string phase;
+  std::int64_t step = 0;
+  std::int64_t total_steps = 0;
+  double phi = 0;
+  double pressure = 0;
+  double energy_ratio = 0;
+  double particle_steps_per_second = 0;
+  double eta_seconds = 0;
+  std::int64_t last_checkpoint_step = -1;
+  std::int64_t pid = 0;
+  std::int64_t updated = 0;  // unix time
+};
+
+void write_status(const std::filesystem::path& run, const RunStatus& s);
+
+// The text `jamdem status RUN` prints (throws when RUN holds no run).
+std::string describe_run(const std::filesystem::path& run);
+
+}  // namespace jamdem

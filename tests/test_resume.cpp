@@ -1,0 +1,206 @@
+// Long campaigns: kill -9 at random moments (inside checkpoint writes too)
+// and resume on other thread counts, bitwise identical to a run that never
+// stopped; graceful signals; corrupted checkpoints; the one-writer lock.
+#include <gtest/gtest.h>
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstring>
+#include <fstream>
+#include <random>
+#include <thread>
+
+#include "src/checkpoint.hpp"
+#include "src/profile.hpp"
+#include "tests/support.hpp"
+
+extern char** environ;
+
+namespace jamdem::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+// A campaign of a few seconds that checkpoints every 400 steps, so that a
+// good share of random kills land inside checkpoint writes.
+const char* kCampaign = R"(
+[scene]
+particles = 400
+seed = 5
+[protocol]
+mix_time = 20.0
+prepare_rate = -1e-2
+relax_time = 20.0
+phi_start = 0.62
+phi_end = 0.70
+rate = -1e-3
+[output]
+every_phi = 5e-4
+progress_every_s = 0.2
+checkpoint_every_steps = 400
+)";
+
+struct Process {
+  pid_t pid = -1;
+  int wait() {
+    int status = 0;
+    waitpid(pid, &status, 0);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  }
+};
+
+// Start `jamdem args...` with OMP_NUM_THREADS = threads, output to `log`.
+Process start(const std::vector<std::string>& args, int threads, const fs::path& log) {
+  std::vector<std::string> env_strings;
+  for (char** e = environ; *e; ++e)
+    if (std::strncmp(*e, "OMP_NUM_THREADS=", 16) != 0) env_strings.push_back(*e);
+  env_strings.push_back("OMP_NUM_THREADS=" + std::to_string(threads));
+  std::vector<char*> env, argv;
+  for (auto& s : env_strings) env.push_back(s.data());
+  env.push_back(nullptr);
+  std::vector<std::string> all = {JAMDEM_BINARY};
+  all.insert(all.end(), args.begin(), args.end());
+  for (auto& s : all) argv.push_back(s.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 1, log.c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
+  posix_spawn_file_actions_adddup2(&actions, 1, 2);
+  Process p;
+  EXPECT_EQ(posix_spawn(&p.pid, JAMDEM_BINARY, &actions, nullptr, argv.data(), env.data()), 0);
+  posix_spawn_file_actions_destroy(&actions);
+  return p;
+}
+
+std::string read_file(const fs::path& p) {
+  std::ifstream in(p);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+class Resume : public ::testing::Test {
+ protected:
+  fs::path dir = fs::temp_directory_path() / ("jamdem-resume-" + std::to_string(::getpid()) + "-" +
+                                              ::testing::UnitTest::GetInstance()->current_test_info()->name());
+  fs::path profile = dir / "campaign.toml";
+  fs::path log = dir / "output.txt";
+  void SetUp() override {
+    fs::create_directories(dir);
+    std::ofstream(profile) << kCampaign;
+  }
+  void TearDown() override { fs::remove_all(dir); }
+  int run(const std::string& out, int threads = 2) {
+    return start({"run", profile.string(), "--out", (dir / out).string()}, threads, log).wait();
+  }
+  int resume(const std::string& out, int threads) {
+    return start({"resume", (dir / out).string()}, threads, log).wait();
+  }
+  // The final particles of a run, from its last checkpoint.
+  State final_state(const std::string& out) {
+    return read_checkpoint(list_checkpoints(dir / out).front(), read_file(dir / out / "profile.toml"));
+  }
+  void expect_same_run(const std::string& a, const std::string& b) {
+    expect_identical_series(read_series(dir / a / "series.h5"), read_series(dir / b / "series.h5"),
+                            "between " + a + " and " + b);
+    const State sa = final_state(a), sb = final_state(b);
+    EXPECT_EQ(sa.step, sb.step);
+    EXPECT_EQ(sa.phase, Phase::Done);
+    EXPECT_EQ(sb.phase, Phase::Done);
+    for (std::size_t i = 0; i < sa.particles.size(); ++i) {
+      ASSERT_EQ(sa.particles.sx[i], sb.particles.sx[i]) << "particle " << i;
+      ASSERT_EQ(sa.particles.dsz[i], sb.particles.dsz[i]) << "particle " << i;
+    }
+  }
+};
+
+TEST_F(Resume, KilledTenTimesAndResumedIsBitwiseIdentical) {
+  ASSERT_EQ(run("reference", 1), 0) << read_file(log);
+  std::mt19937 rng(12345);
+  std::uniform_int_distribution<int> pause_ms(50, 300);
+  int kills = 0;
+  Process p = start({"run", profile.string(), "--out", (dir / "victim").string()}, 2, log);
+  for (int round = 0; round < 40 && kills < 12; ++round) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(pause_ms(rng)));
+    if (::kill(p.pid, SIGKILL) == 0) ++kills;
+    const int status = p.wait();
+    if (status == 0) break;  // finished before the kill landed
+    p = start({"resume", (dir / "victim").string()}, 1 + round % 3, log);
+  }
+  EXPECT_GE(kills, 10);
+  if (p.pid > 0 && ::kill(p.pid, 0) == 0) ASSERT_EQ(p.wait(), 0) << read_file(log);
+  if (final_state("victim").phase != Phase::Done) ASSERT_EQ(resume("victim", 3), 0) << read_file(log);
+  expect_same_run("reference", "victim");
+}
+
+TEST_F(Resume, SigtermAndSigintCheckpointAndExitCleanly) {
+  ASSERT_EQ(run("reference"), 0) << read_file(log);
+  for (int signal : {SIGTERM, SIGINT}) {
+    const std::string out = signal == SIGTERM ? "term" : "int";
+    Process p = start({"run", profile.string(), "--out", (dir / out).string()}, 2, log);
+    std::this_thread::sleep_for(std::chrono::milliseconds(1200));
+    ::kill(p.pid, signal);
+    EXPECT_EQ(p.wait(), 0) << read_file(log);
+    EXPECT_NE(read_file(dir / out / "log.txt").find("stopped by"), std::string::npos);
+    EXPECT_NE(final_state(out).phase, Phase::Done);
+    ASSERT_EQ(resume(out, 3), 0) << read_file(log);
+    expect_same_run("reference", out);
+  }
+}
+
+TEST_F(Resume, CorruptedOrTruncatedNewestCheckpointFallsBackToThePrevious) {
+  ASSERT_EQ(run("reference"), 0) << read_file(log);
+  for (const std::string damage : {"garble", "truncate"}) {
+    Process p = start({"run", profile.string(), "--out", (dir / damage).string()}, 2, log);
+    std::this_thread::sleep_for(std::chrono::milliseconds(1200));
+    ::kill(p.pid, SIGKILL);
+    p.wait();
+    const auto checkpoints = list_checkpoints(dir / damage);
+    ASSERT_EQ(checkpoints.size(), 2u);
+    const fs::path newest = checkpoints.front();
+    const auto size = fs::file_size(newest);
+    if (damage == "truncate") {
+      fs::resize_file(newest, size / 2);
+    } else {
+      std::fstream f(newest, std::ios::in | std::ios::out | std::ios::binary);
+      f.seekp(static_cast<std::streamoff>(size / 4));  // the middle half: particle data
+      f.write(std::string(size / 2, '#').data(), static_cast<std::streamsize>(size / 2));
+    }
+    ASSERT_EQ(resume(damage, 2), 0) << read_file(log);
+    EXPECT_NE(read_file(dir / damage / "log.txt").find("passing over " + newest.filename().string()), std::string::npos)
+        << damage << ":\n" << read_file(dir / damage / "log.txt");
+    expect_same_run("reference", damage);
+  }
+}
+
+TEST_F(Resume, NoIntactCheckpointIsAClearErrorAndDeletesNothing) {
+  Process p = start({"run", profile.string(), "--out", (dir / "broken").string()}, 2, log);
+  std::this_thread::sleep_for(std::chrono::milliseconds(800));
+  ::kill(p.pid, SIGKILL);
+  p.wait();
+  const auto checkpoints = list_checkpoints(dir / "broken");
+  for (const fs::path& c : checkpoints) fs::resize_file(c, 100);
+  EXPECT_NE(resume("broken", 2), 0);
+  EXPECT_NE(read_file(log).find("no intact checkpoint"), std::string::npos) << read_file(log);
+  EXPECT_EQ(list_checkpoints(dir / "broken").size(), checkpoints.size());
+  EXPECT_TRUE(fs::exists(dir / "broken" / "series.h5"));
+}
+
+TEST_F(Resume, OneWriterPerRunDirectory) {
+  Process p = start({"run", profile.string(), "--out", (dir / "busy").string()}, 1, log);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const fs::path second_log = dir / "second.txt";
+  EXPECT_NE(start({"resume", (dir / "busy").string()}, 1, second_log).wait(), 0);
+  EXPECT_NE(start({"run", profile.string(), "--overwrite", "--out", (dir / "busy").string()}, 1, second_log).wait(), 0);
+  EXPECT_NE(read_file(second_log).find("another jamdem (pid " + std::to_string(p.pid) + ")"), std::string::npos)
+      << read_file(second_log);
+  ::kill(p.pid, SIGKILL);  // leaves a stale lock file behind
+  p.wait();
+  EXPECT_TRUE(fs::exists(dir / "busy" / "lock"));
+  EXPECT_EQ(resume("busy", 2), 0) << read_file(log);  // the stale lock does not block
+}
+
+}  // namespace
+}  // namespace jamdem::test
