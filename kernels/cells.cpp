@@ -42,7 +42,6 @@ void CellGrid::resize(int cells) {
 std::vector<std::uint32_t> morton_order(const Particles& p, const CellGrid& grid) {
   const std::size_t n = p.size();
   std::vector<std::uint64_t> keys(n);
-#pragma omp parallel for schedule(static)
   for (std::size_t i = 0; i < n; ++i)
     keys[i] = (std::uint64_t{grid.rank_of(p.sx[i], p.sy[i], p.sz[i])} << 32) | p.id[i];
   std::vector<std::uint32_t> order(n);

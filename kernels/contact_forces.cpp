@@ -5,7 +5,7 @@
 
 namespace jamdem {
 
-void ContactMeasurements::resize(std::size_t particles, std::size_t entries) {
+void ContactMeasurements::resize(std::size_t particles, std::size_t entries) {  // not a team function
   for (auto& v : virial) v.resize(particles);
   energy.resize(particles);
   overlap_sum.resize(particles);
@@ -65,7 +65,7 @@ void force_pass(Particles& p, const NeighbourList& list, const ContactLaw& law, 
   const double k = law.stiffness, gamma = law.viscosity;
   const double v_scale = L / dt;  // reduced displacement per step -> velocity
 
-#pragma omp parallel for schedule(static)
+#pragma omp for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     const double xi = sx[i], yi = sy[i], zi = sz[i];
     const double ui = dsx[i], vi = dsy[i], wi = dsz[i];
@@ -129,7 +129,6 @@ void force_pass(Particles& p, const NeighbourList& list, const ContactLaw& law, 
 void compute_contact_forces(Particles& p, const NeighbourList& list, const ContactLaw& law,
                             double L, double dt, ContactMeasurements* measure) {
   if (measure) {
-    measure->resize(p.size(), list.entries());
     force_pass<true>(p, list, law, L, dt, measure);
   } else {
     force_pass<false>(p, list, law, L, dt, nullptr);

@@ -39,6 +39,9 @@ struct ContactMeasurements {
   void resize(std::size_t particles, std::size_t entries);
 };
 
+// A team function: call it from every thread of a parallel region (or from
+// serial code, for one thread). `measure`, when given, must be sized to the
+// particles and the list's entries.
 void compute_contact_forces(Particles& p, const NeighbourList& list, const ContactLaw& law,
                             double L, double dt, ContactMeasurements* measure = nullptr);
 

@@ -1,5 +1,9 @@
 #include "kernels/integrate.hpp"
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
 namespace jamdem {
 
 namespace {
@@ -18,11 +22,13 @@ inline void wrap(double& s, std::int32_t& image) {
 }
 
 template <bool Kinetic>
-void step(Particles& p, double L, double dt, double gamma_b, double* kinetic) {
+double step(Particles& p, const NeighbourList& list, double L, double dt, double gamma_b, double* kinetic) {
   const std::size_t n = p.size();
   const double dt2_over_L = dt * dt / L;
   const double v_scale = L / (2 * dt);
-#pragma omp parallel for schedule(static)
+  double max2 = 0;
+  bool finite = true;
+#pragma omp for schedule(static) nowait
   for (std::size_t i = 0; i < n; ++i) {
     const double a = 0.5 * gamma_b * dt * p.inv_mass[i];
     const double keep = (1 - a) / (1 + a);
@@ -45,19 +51,22 @@ void step(Particles& p, double L, double dt, double gamma_b, double* kinetic) {
     wrap(p.sx[i], p.imx[i]);
     wrap(p.sy[i], p.imy[i]);
     wrap(p.sz[i], p.imz[i]);
+    const double dx = minimum_image(p.sx[i] - list.sx0[i]);
+    const double dy = minimum_image(p.sy[i] - list.sy0[i]);
+    const double dz = minimum_image(p.sz[i] - list.sz0[i]);
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    finite &= std::isfinite(d2);
+    max2 = std::max(max2, d2);
   }
+  return finite ? max2 : std::numeric_limits<double>::quiet_NaN();
 }
 
 }  // namespace
 
-void integrate(Particles& p, double L, double dt, double background_viscosity,
-               AlignedVector<double>* kinetic) {
-  if (kinetic) {
-    kinetic->resize(p.size());
-    step<true>(p, L, dt, background_viscosity, kinetic->data());
-  } else {
-    step<false>(p, L, dt, background_viscosity, nullptr);
-  }
+double integrate(Particles& p, const NeighbourList& list, double L, double dt, double background_viscosity,
+                 AlignedVector<double>* kinetic) {
+  return kinetic ? step<true>(p, list, L, dt, background_viscosity, kinetic->data())
+                 : step<false>(p, list, L, dt, background_viscosity, nullptr);
 }
 
 }  // namespace jamdem

@@ -12,13 +12,21 @@
 //
 // The affine step (SPEC 4.4) is then only L <- L exp(edot dt), done by the
 // caller: reduced positions do not change under it.
+#include "kernels/neighbours.hpp"
 #include "kernels/particles.hpp"
 
 namespace jamdem {
 
-// Advance positions by one step. When `kinetic` is given, also store each
-// particle's non-affine kinetic energy (1/2) m v(t)^2.
-void integrate(Particles& p, double L, double dt, double background_viscosity,
-               AlignedVector<double>* kinetic = nullptr);
+// Advance positions by one step. When `kinetic` is given (sized to the
+// particles), also store each particle's non-affine kinetic energy
+// (1/2) m v(t)^2. Returns, for the particles of the calling thread, the
+// largest squared reduced displacement since `list` was built (NaN when a
+// position is not finite): the input of the rebuild rule and of blow-up
+// detection, at no extra pass over memory.
+//
+// A team function: call it from every thread of a parallel region (or from
+// serial code, for one thread). It does not wait for the other threads.
+double integrate(Particles& p, const NeighbourList& list, double L, double dt, double background_viscosity,
+                 AlignedVector<double>* kinetic = nullptr);
 
 }  // namespace jamdem

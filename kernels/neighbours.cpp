@@ -2,10 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <numeric>
-#include <stdexcept>
-#include <string>
 
 namespace jamdem {
 
@@ -51,30 +48,29 @@ void for_each_candidate(const Particles& p, const CellGrid& grid, std::size_t i,
 
 void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, NeighbourList& list) {
   const std::size_t n = p.size();
-  const auto [dmin, dmax] = std::minmax_element(p.diameter.begin(), p.diameter.end());
-  list.sigma_min = *dmin;
-  list.sigma_max = *dmax;
-  list.skin = skin;
-  const double range = list.sigma_max + skin;
-  if (L < 2 * range)
-    throw std::runtime_error("box side " + std::to_string(L) +
-                             " is below twice the interaction range " + std::to_string(range) +
-                             ": the minimum image would miss contacts; use more particles or a smaller skin");
-
-  grid.resize(CellGrid::cells_per_axis(L, range));
-  p.permute(morton_order(p, grid));
-  fill_cell_starts(p, grid);
-
-  list.offset.assign(n + 1, 0);
-#pragma omp parallel for schedule(static)
+#pragma omp single
+  {
+    const auto [dmin, dmax] = std::minmax_element(p.diameter.begin(), p.diameter.end());
+    list.sigma_min = *dmin;
+    list.sigma_max = *dmax;
+    list.skin = skin;
+    grid.resize(CellGrid::cells_per_axis(L, list.sigma_max + skin));
+    p.permute(morton_order(p, grid));
+    fill_cell_starts(p, grid);
+    list.offset.assign(n + 1, 0);
+  }
+#pragma omp for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     std::uint32_t count = 0;
     for_each_candidate(p, grid, i, [&](std::size_t j) { count += within_range(p, i, j, L, skin); });
     list.offset[i + 1] = count;
   }
-  std::partial_sum(list.offset.begin(), list.offset.end(), list.offset.begin());
-  list.neighbour.resize(list.offset[n]);
-#pragma omp parallel for schedule(static)
+#pragma omp single
+  {
+    std::partial_sum(list.offset.begin(), list.offset.end(), list.offset.begin());
+    list.neighbour.resize(list.offset[n]);
+  }
+#pragma omp for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     std::uint32_t k = list.offset[i];
     for_each_candidate(p, grid, i, [&](std::size_t j) {
@@ -86,29 +82,14 @@ void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, Nei
     std::sort(list.neighbour.begin() + list.offset[i], list.neighbour.begin() + k,
               [&](std::uint32_t a, std::uint32_t b) { return p.id[a] < p.id[b]; });
   }
-
-  list.sx0 = p.sx;
-  list.sy0 = p.sy;
-  list.sz0 = p.sz;
-  list.box_at_build = L;
-  ++list.builds;
-}
-
-double max_displacement_since_build(const Particles& p, const NeighbourList& list, double L) {
-  double max2 = 0;
-  std::size_t non_finite = 0;
-  const std::size_t n = p.size();
-#pragma omp parallel for schedule(static) reduction(max : max2) reduction(+ : non_finite)
-  for (std::size_t i = 0; i < n; ++i) {
-    const double dx = minimum_image(p.sx[i] - list.sx0[i]);
-    const double dy = minimum_image(p.sy[i] - list.sy0[i]);
-    const double dz = minimum_image(p.sz[i] - list.sz0[i]);
-    const double d2 = dx * dx + dy * dy + dz * dz;
-    non_finite += !std::isfinite(d2);
-    max2 = std::max(max2, d2);
+#pragma omp single
+  {
+    list.sx0 = p.sx;
+    list.sy0 = p.sy;
+    list.sz0 = p.sz;
+    list.box_at_build = L;
+    ++list.builds;
   }
-  // max and integer counts are exact: the reduction order cannot change them
-  return non_finite ? std::numeric_limits<double>::quiet_NaN() : L * std::sqrt(max2);
 }
 
 }  // namespace jamdem

@@ -41,11 +41,10 @@ struct NeighbourList {
 };
 
 // Sort the particles into Morton order of the cell grid, then build the list.
-// Systems too small for three cells per axis are listed by brute force.
+// Systems too small for three cells per axis are listed by brute force. The
+// box must exceed twice the largest interaction range (the caller checks).
+// A team function: call it from every thread of a parallel region (or from
+// serial code, for one thread); it ends with the team in step.
 void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, NeighbourList& list);
-
-// Largest non-affine displacement since the build, at the current scale L;
-// NaN when a position is not finite.
-double max_displacement_since_build(const Particles& p, const NeighbourList& list, double L);
 
 }  // namespace jamdem

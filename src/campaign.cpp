@@ -3,6 +3,7 @@
 #include <omp.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -97,8 +98,9 @@ class Driver {
     for (const PhasePlan& ph : phases_) total_steps_ += ph.steps;
   }
 
-  void enter(Phase phase) {
-    const PhasePlan& ph = phases_[static_cast<std::size_t>(phase)];
+  void enter(Phase phase) { enter(phases_[static_cast<std::size_t>(phase)]); }
+  void enter(const PhasePlan& ph) {
+    const Phase phase = ph.phase;
     st_.phase_start_box = st_.box_length(dt_);
     st_.phase_start_step = st_.step;
     st_.phase = ph.phase;
@@ -151,15 +153,16 @@ class Driver {
   }
 
  private:
-  double phi() const { return solid_ / std::pow(st_.box_length(dt_), 3); }
+  double phi_at(std::int64_t step) const { return solid_ / std::pow(st_.box_length_at(step, dt_), 3); }
+  double phi() const { return phi_at(st_.step); }
 
-  // Is a series row due at the current step of the compression phase?
-  bool output_due() const {
+  // Is a series row due at `step` of the compression phase?
+  bool output_due(std::int64_t step) const {
     if (st_.phase != Phase::Compression) return false;
-    const std::int64_t in_phase = st_.step - st_.phase_start_step;
+    const std::int64_t in_phase = step - st_.phase_start_step;
     if (in_phase == 0 || in_phase == st_.phase_steps - 1) return true;
     const double sign = profile_.protocol.rate < 0 ? 1 : -1;
-    return sign * (phi() - st_.series.next_output_phi) >= 0;
+    return sign * (phi_at(step) - st_.series.next_output_phi) >= 0;
   }
 
   void schedule_next_output(double phi) {
@@ -168,10 +171,20 @@ class Driver {
     st_.series.next_output_phi = profile_.protocol.phi_start + sign * every * levels;
   }
 
+  // Steps at most this many at a time between looks at the clock and signals.
+  static constexpr std::int64_t kBlock = 500;
+
+  // One block of steps: up to the next output step (which it measures), the
+  // next step-count checkpoint, the end of the phase, or kBlock steps.
   void advance() {
-    const bool measure = output_due();
-    engine_.advance(measure);
     const Output& o = profile_.output;
+    std::int64_t limit = std::min(st_.phase_start_step + st_.phase_steps, st_.step + kBlock);
+    if (o.checkpoint_every_steps > 0)
+      limit = std::min(limit, (st_.step / o.checkpoint_every_steps + 1) * o.checkpoint_every_steps);
+    std::int64_t last = st_.step;
+    while (last < limit && !output_due(last)) ++last;
+    const bool measure = last < limit;
+    engine_.run(measure ? last - st_.step + 1 : limit - st_.step, measure);
     try {
       if (measure) {
         engine_.check_overlaps(0.5);
@@ -253,6 +266,16 @@ CampaignResult run_campaign(const Profile& profile, const fs::path& out, bool ov
   Driver driver(profile, run, st, series);
   driver.enter(Phase::Mix);
   driver.checkpoint();  // so that a run killed at once can still be resumed
+  return driver.run();
+}
+
+CampaignResult time_compression(const Profile& profile, State st, const fs::path& out, std::int64_t steps) {
+  RunDirectory run(out, RunDirectory::Mode::Overwrite);
+  run.write_profile(profile.resolved);
+  SeriesWriter series((out / "series.h5").string(), attributes(profile, st));
+  st.series = SeriesMemory{};
+  Driver driver(profile, run, st, series);
+  driver.enter({Phase::Compression, profile.protocol.rate, steps});
   return driver.run();
 }
 

@@ -7,6 +7,7 @@
 #include <filesystem>
 
 #include "src/profile.hpp"
+#include "src/state.hpp"
 
 namespace jamdem {
 
@@ -20,5 +21,10 @@ struct CampaignResult {
 
 CampaignResult run_campaign(const Profile& profile, const std::filesystem::path& out, bool overwrite);
 CampaignResult resume_campaign(const std::filesystem::path& out);
+
+// `steps` steps of compression at the profile's rate from a prepared state,
+// with output and checkpoints as in a campaign, into `out` (for benchmarks).
+CampaignResult time_compression(const Profile& profile, State st, const std::filesystem::path& out,
+                                std::int64_t steps);
 
 }  // namespace jamdem

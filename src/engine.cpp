@@ -2,6 +2,8 @@
 
 #include "kernels/integrate.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <cmath>
 #include <functional>
@@ -27,9 +29,10 @@ Engine::Engine(const Profile& profile, State& state)
       law_{profile.scene.material.stiffness, profile.scene.material.viscosity},
       background_viscosity_(profile.scene.material.background_viscosity),
       dt_(profile.dt()),
-      skin_(profile.numerics.skin * profile.scene.mean_diameter) {}
-
-void Engine::rebuild() { rebuild_neighbours(state_.particles, box_length(), skin_, grid_, list_); }
+      skin_(profile.numerics.skin * profile.scene.mean_diameter),
+      range_(*std::max_element(state.particles.diameter.begin(), state.particles.diameter.end()) + skin_) {
+  kinetic_.resize(state.particles.size());
+}
 
 namespace {
 
@@ -48,16 +51,62 @@ std::string worst_particles(const Particles& p, Badness badness) {
   return out;
 }
 
+enum class Failure { None, BlowUp, BoxTooSmall };
+
 }  // namespace
 
-void Engine::advance(bool measure) {
-  const double L = box_length();
-  const double moved = list_.builds ? max_displacement_since_build(state_.particles, list_, L) : 0.0;
-  if (!(moved < 0.25 * L)) {
+void Engine::run(std::int64_t count, bool measure_last) {
+  thread_moved2_.assign(static_cast<std::size_t>(omp_get_max_threads()), 0.0);
+  Failure failure = Failure::None;
+  std::int64_t done = 0;
+#pragma omp parallel
+  {
+    const int team = omp_get_num_threads();
+    double moved2 = moved2_;
+    for (std::int64_t k = 0; k < count; ++k) {
+      const double L = state_.box_length_at(state_.step + k, dt_);
+      if (k > 0) {  // every thread combines the same maxima: the same decision
+        moved2 = 0;
+        for (int t = 0; t < team; ++t)
+          moved2 = std::isnan(thread_moved2_[t]) ? thread_moved2_[t] : std::max(moved2, thread_moved2_[t]);
+      }
+      const double moved = L * std::sqrt(moved2);
+      const Failure f = !(moved < 0.25 * L) ? Failure::BlowUp : L < 2 * range_ ? Failure::BoxTooSmall : Failure::None;
+      if (f != Failure::None) {
+#pragma omp master
+        failure = f, done = k;
+        break;
+      }
+      if (list_.builds == 0 || 2 * moved >= list_.displacement_margin(L)) {
+        rebuild_neighbours(state_.particles, L, skin_, grid_, list_);
+#pragma omp single
+        contacts_.resize(state_.particles.size(), list_.entries());
+        moved2 = 0;
+      }
+      const bool measure = measure_last && k == count - 1;
+      compute_contact_forces(state_.particles, list_, law_, L, dt_, measure ? &contacts_ : nullptr);
+      thread_moved2_[omp_get_thread_num()] =
+          integrate(state_.particles, list_, L, dt_, background_viscosity_, measure ? &kinetic_ : nullptr);
+#pragma omp barrier
+    }
+#pragma omp master
+    if (failure == Failure::None) {
+      done = count;
+      moved2_ = 0;
+      for (int t = 0; t < team; ++t)
+        moved2_ = std::isnan(thread_moved2_[t]) ? thread_moved2_[t] : std::max(moved2_, thread_moved2_[t]);
+    }
+  }
+  state_.step += done;
+  if (failure == Failure::BoxTooSmall)
+    throw BlowUp("at step " + std::to_string(state_.step) + " the box side " + std::to_string(box_length()) +
+                 " is below twice the interaction range " + std::to_string(range_) +
+                 ": the minimum image would miss contacts; use more particles or a smaller skin");
+  if (failure == Failure::BlowUp) {
     const Particles& p = state_.particles;
     throw BlowUp("the state blew up before step " + std::to_string(state_.step) + ": " +
-                 (std::isfinite(moved) ? "a particle moved a quarter of the box since the last neighbour build"
-                                       : "positions are not finite") +
+                 (std::isfinite(moved2_) ? "a particle moved a quarter of the box since the last neighbour build"
+                                         : "positions are not finite") +
                  "; particles (ids) " + worst_particles(p, [&](std::size_t i) {
                    const double dx = minimum_image(p.sx[i] - list_.sx0[i]), dy = minimum_image(p.sy[i] - list_.sy0[i]),
                                 dz = minimum_image(p.sz[i] - list_.sz0[i]);
@@ -65,10 +114,6 @@ void Engine::advance(bool measure) {
                  }) +
                  ". Is numerics.dt_over_tc too large? The last checkpoint is kept");
   }
-  if (list_.builds == 0 || 2 * moved >= list_.displacement_margin(L)) rebuild();
-  compute_contact_forces(state_.particles, list_, law_, L, dt_, measure ? &contacts_ : nullptr);
-  integrate(state_.particles, L, dt_, background_viscosity_, measure ? &kinetic_ : nullptr);
-  ++state_.step;
 }
 
 void Engine::check_overlaps(double limit) const {

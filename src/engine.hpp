@@ -7,7 +7,10 @@
 //   4. Verlet integration to t + dt (and, at output steps, v(t) and E_k);
 //   5. step += 1, so L becomes L(t + dt).
 //
-// Checkpoints are taken only between steps.
+// Steps run in blocks inside one OpenMP parallel region, with two barriers a
+// step (after the forces, after the integration): every thread then takes the
+// same rebuild decision from the same per-thread maxima, and no fork or join
+// is paid per step. Checkpoints are taken only between steps.
 #include "kernels/cells.hpp"
 #include "kernels/contact_forces.hpp"
 #include "kernels/neighbours.hpp"
@@ -15,6 +18,7 @@
 #include "src/state.hpp"
 
 #include <stdexcept>
+#include <vector>
 
 namespace jamdem {
 
@@ -29,13 +33,13 @@ class Engine {
  public:
   Engine(const Profile& profile, State& state);
 
-  // One step; with `measure`, record the observables' inputs at the current
-  // time. Throws BlowUp, before any further step, when the state has blown up.
-  void advance(bool measure);
+  // `count` steps; with `measure_last`, the last one records the observables'
+  // inputs at its time. Throws BlowUp, before any further step, when the
+  // state has blown up.
+  void run(std::int64_t count, bool measure_last);
+  void advance(bool measure) { run(1, measure); }
   // Throw BlowUp if any overlap exceeds `limit` diameters (after a measuring step).
   void check_overlaps(double limit) const;
-  // Rebuild the neighbour list (and Morton order) now.
-  void rebuild();
 
   double dt() const { return dt_; }
   double box_length() const { return state_.box_length(dt_); }
@@ -55,6 +59,9 @@ class Engine {
   NeighbourList list_;
   ContactMeasurements contacts_;
   AlignedVector<double> kinetic_;
+  double range_;          // largest interaction range, sigma_max + skin
+  double moved2_ = 0;     // largest squared reduced displacement since the build
+  std::vector<double> thread_moved2_;
 };
 
 }  // namespace jamdem

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "src/bench.hpp"
 #include "src/campaign.hpp"
 #include "src/profile.hpp"
 #include "src/status.hpp"
@@ -48,6 +49,17 @@ int main(int argc, char** argv) {
   CLI::App* status = app.add_subcommand("status", "show where a run stands");
   status->add_option("run", run_dir, "run directory")->required();
 
+  jamdem::BenchOptions bench_options;
+  std::string state_file;
+  CLI::App* bench = app.add_subcommand("bench", "time a production-like stretch of a campaign");
+  bench->add_option("profile", profile_path, "profile (TOML); default profiles/demo.toml");
+  bench->add_option("--threads", threads, "OpenMP threads")->check(CLI::PositiveNumber);
+  bench->add_option("--set", overrides, "override a profile key")->take_all();
+  bench->add_option("--phi", bench_options.phi, "volume fraction of the prepared state (default 0.66)");
+  bench->add_option("--steps", bench_options.steps, "steps per repetition (default 20000)");
+  bench->add_option("--repeat", bench_options.repeat, "repetitions; the median is reported (default 3)");
+  bench->add_option("--state", state_file, "prepared state file (written if missing)");
+
   CLI::App* keys = app.add_subcommand("keys", "print every profile key as a Markdown table");
 
   CLI11_PARSE(app, argc, argv);
@@ -67,6 +79,11 @@ int main(int argc, char** argv) {
     }
     if (profile_path.empty()) profile_path = default_profile();
     const jamdem::Profile profile = jamdem::load_profile(profile_path, overrides);
+    if (*bench) {
+      bench_options.state = state_file;
+      jamdem::run_bench(profile, bench_options);
+      return 0;
+    }
     if (out.empty()) out = (fs::path("runs") / fs::path(profile_path).stem()).string();
     jamdem::run_campaign(profile, out, overwrite);
   } catch (const std::exception& e) {

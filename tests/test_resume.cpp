@@ -37,7 +37,7 @@ prepare_rate = -1e-2
 relax_time = 20.0
 phi_start = 0.62
 phi_end = 0.70
-rate = -1e-3
+rate = -3e-4
 [output]
 every_phi = 5e-4
 progress_every_s = 0.2
@@ -79,6 +79,12 @@ Process start(const std::vector<std::string>& args, int threads, const fs::path&
 std::string read_file(const fs::path& p) {
   std::ifstream in(p);
   return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// Wait until a run's log.txt holds `text` (at most 30 s).
+void wait_for(const fs::path& run, const std::string& text) {
+  for (int k = 0; k < 3000 && read_file(run / "log.txt").find(text) == std::string::npos; ++k)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
 }
 
 class Resume : public ::testing::Test {
@@ -140,7 +146,7 @@ TEST_F(Resume, SigtermAndSigintCheckpointAndExitCleanly) {
   for (int signal : {SIGTERM, SIGINT}) {
     const std::string out = signal == SIGTERM ? "term" : "int";
     Process p = start({"run", profile.string(), "--out", (dir / out).string()}, 2, log);
-    std::this_thread::sleep_for(std::chrono::milliseconds(1200));
+    wait_for(dir / out, "phase compression");
     ::kill(p.pid, signal);
     EXPECT_EQ(p.wait(), 0) << read_file(log);
     EXPECT_NE(read_file(dir / out / "log.txt").find("stopped by"), std::string::npos);
@@ -154,7 +160,7 @@ TEST_F(Resume, CorruptedOrTruncatedNewestCheckpointFallsBackToThePrevious) {
   ASSERT_EQ(run("reference"), 0) << read_file(log);
   for (const std::string damage : {"garble", "truncate"}) {
     Process p = start({"run", profile.string(), "--out", (dir / damage).string()}, 2, log);
-    std::this_thread::sleep_for(std::chrono::milliseconds(1200));
+    wait_for(dir / damage, "phase compression");
     ::kill(p.pid, SIGKILL);
     p.wait();
     const auto checkpoints = list_checkpoints(dir / damage);
@@ -177,7 +183,7 @@ TEST_F(Resume, CorruptedOrTruncatedNewestCheckpointFallsBackToThePrevious) {
 
 TEST_F(Resume, NoIntactCheckpointIsAClearErrorAndDeletesNothing) {
   Process p = start({"run", profile.string(), "--out", (dir / "broken").string()}, 2, log);
-  std::this_thread::sleep_for(std::chrono::milliseconds(800));
+  wait_for(dir / "broken", "phase relax");
   ::kill(p.pid, SIGKILL);
   p.wait();
   const auto checkpoints = list_checkpoints(dir / "broken");
@@ -190,7 +196,7 @@ TEST_F(Resume, NoIntactCheckpointIsAClearErrorAndDeletesNothing) {
 
 TEST_F(Resume, OneWriterPerRunDirectory) {
   Process p = start({"run", profile.string(), "--out", (dir / "busy").string()}, 1, log);
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  wait_for(dir / "busy", "phase mix");
   const fs::path second_log = dir / "second.txt";
   EXPECT_NE(start({"resume", (dir / "busy").string()}, 1, second_log).wait(), 0);
   EXPECT_NE(start({"run", profile.string(), "--overwrite", "--out", (dir / "busy").string()}, 1, second_log).wait(), 0);

@@ -1,0 +1,65 @@
+#include "src/bench.hpp"
+
+#include <omp.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <functional>
+#include <iostream>
+
+#include "src/campaign.hpp"
+#include "src/checkpoint.hpp"
+
+namespace jamdem {
+
+namespace fs = std::filesystem;
+
+double run_bench(const Profile& profile, const BenchOptions& o) {
+  // The preparation: the profile's protocol, ending at o.phi.
+  const double rate_S = rate_from_label("S", time_unit(profile.scene.material, profile.scene.mean_diameter));
+  const double prepare_rate = std::min(rate_S, profile.protocol.rate);  // the faster compression
+  char phi[32], rate[32];
+  std::snprintf(phi, sizeof phi, "%.17g", o.phi);
+  std::snprintf(rate, sizeof rate, "%.17g", prepare_rate);
+  const Profile prepare = parse_profile(profile.resolved, profile.source,
+                                        {std::string("protocol.phi_end=") + phi, std::string("protocol.rate=") + rate,
+                                         "output.every_phi=1e-2", "output.checkpoint_every_s=0"});
+  const std::size_t key = std::hash<std::string>{}(prepare.resolved);
+  const fs::path cache = fs::temp_directory_path() / "jamdem-bench";
+  const fs::path state_file = o.state.empty() ? cache / ("state-" + std::to_string(key) + ".h5") : o.state;
+  if (!fs::exists(state_file)) {
+    std::cerr << "bench: preparing the state (once; cached in " << state_file << ")\n";
+    const fs::path prep_run = cache / ("prepare-" + std::to_string(key));
+    run_campaign(prepare, prep_run, true);
+    fs::create_directories(state_file.parent_path());
+    fs::copy_file(list_checkpoints(prep_run).front(), state_file, fs::copy_options::overwrite_existing);
+    fs::remove_all(prep_run);
+  }
+  const State prepared = read_checkpoint(state_file, prepare.resolved);
+
+  std::vector<double> rates;
+  for (int r = 0; r < o.repeat; ++r) {
+    const fs::path run = cache / ("timed-" + std::to_string(::getpid()));
+    const CampaignResult res = time_compression(profile, prepared, run, o.steps);
+    fs::remove_all(run);
+    rates.push_back(res.particle_steps_per_second);
+    std::printf("repetition %d: %.4g particle-steps/s\n", r + 1, res.particle_steps_per_second);
+  }
+  std::sort(rates.begin(), rates.end());
+  const double median = rates[rates.size() / 2];
+  const int threads = omp_get_max_threads();
+  const double N = static_cast<double>(profile.scene.particles);
+  // XXXS, phi 0.60 -> 0.70 at this dt: steps = ln(0.7/0.6) / (|edot_v| dt).
+  const double tu = time_unit(profile.scene.material, profile.scene.mean_diameter);
+  const double xxxs_steps = std::log(0.70 / 0.60) / (-rate_from_label("XXXS", tu) * profile.dt());
+  std::printf("N = %.0f, phi = %.3f, %d threads, %lld steps x %d\n", N, o.phi, threads,
+              static_cast<long long>(o.steps), o.repeat);
+  std::printf("particle-steps/s: %.4g\n", median);
+  std::printf("ns per particle-step per core: %.2f\n", 1e9 * threads / median);
+  std::printf("projected XXXS campaign (phi 0.60 -> 0.70, %.3g steps) at this N: %.1f h\n", xxxs_steps,
+              xxxs_steps * N / median / 3600);
+  return median;
+}
+
+}  // namespace jamdem

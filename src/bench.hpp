@@ -1,0 +1,23 @@
+#pragma once
+// `jamdem bench`: end-to-end throughput in campaign conditions. The profile's
+// scene is prepared once to a jammed state (phi = 0.66 by default, reached at
+// rate S or the profile's rate if faster) and cached as a checkpoint; then a
+// production-like stretch of compression at the profile's rate, with series
+// output and checkpoints at the profile's cadence, is timed several times.
+#include <filesystem>
+
+#include "src/profile.hpp"
+
+namespace jamdem {
+
+struct BenchOptions {
+  double phi = 0.66;
+  std::int64_t steps = 20000;
+  int repeat = 3;
+  std::filesystem::path state;  // prepared state; default: a cache file per scene
+};
+
+// Prints the results; returns the median particle-steps per second.
+double run_bench(const Profile& profile, const BenchOptions& options);
+
+}  // namespace jamdem
