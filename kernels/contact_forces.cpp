@@ -34,7 +34,7 @@ inline PairContact pair_contact(double xi, double yi, double zi, double ui, doub
   c.z = L * minimum_image(zi - szj);
   const double sigma = ri + 0.5 * dj;
   const double r2 = c.x * c.x + c.y * c.y + c.z * c.z;
-  c.touching = r2 < sigma * sigma;
+  c.touching = r2 < sigma * sigma && r2 > 0;  // r2 = 0: a padding entry (j = i)
   const double r = std::sqrt(r2);
   c.overlap = sigma - r;
   // normal relative velocity times r: (v_i - v_j) . (x_i - x_j)
@@ -43,16 +43,16 @@ inline PairContact pair_contact(double xi, double yi, double zi, double ui, doub
   return c;
 }
 
-// Entries are processed in chunks: a vectorisable map computes each entry's
-// force into a small buffer, then a scalar loop sums the buffer in list
-// order. The sum order is therefore fixed by the list alone (no SIMD
-// reduction reorders it), so forces are the same bits on any thread count,
-// vector width or output cadence.
-constexpr std::uint32_t kChunk = 64;
-
+// Forces run over blocks of kLanes particles with their lists in sliced-ELL
+// form (kernels/neighbours.hpp): one SIMD lane per particle, the lanes
+// stepping together through their k-th neighbours. Each lane sums its own
+// particle's contacts in list (id) order, so the sum order is fixed by the
+// list alone (no SIMD reduction reorders it): the same bits on any thread
+// count, vector width or output cadence, and the same as a scalar loop.
 template <bool Measure>
 void force_pass(Particles& p, const NeighbourList& list, const ContactLaw& law, double L, double dt,
                 ContactMeasurements* m) {
+  constexpr std::uint32_t W = NeighbourList::kLanes;
   const std::size_t n = p.size();
   const double* __restrict sx = p.sx.data();
   const double* __restrict sy = p.sy.data();
@@ -61,46 +61,49 @@ void force_pass(Particles& p, const NeighbourList& list, const ContactLaw& law, 
   const double* __restrict dsy = p.dsy.data();
   const double* __restrict dsz = p.dsz.data();
   const double* __restrict diam = p.diameter.data();
-  const std::uint32_t* __restrict nb = list.neighbour.data();
   const double k = law.stiffness, gamma = law.viscosity;
   const double v_scale = L / dt;  // reduced displacement per step -> velocity
+  const std::size_t blocks = list.block_offset.size() - 1;
 
 #pragma omp for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    const double xi = sx[i], yi = sy[i], zi = sz[i];
-    const double ui = dsx[i], vi = dsy[i], wi = dsz[i];
-    const double ri = 0.5 * diam[i];
-    double fx = 0, fy = 0, fz = 0;
-    alignas(64) double bx[kChunk], by[kChunk], bz[kChunk];
-    for (std::uint32_t begin = list.offset[i]; begin < list.offset[i + 1]; begin += kChunk) {
-      const std::uint32_t count = std::min(kChunk, list.offset[i + 1] - begin);
-      const std::uint32_t* __restrict js = nb + begin;
-#pragma omp simd
-      for (std::uint32_t c = 0; c < count; ++c) {
-        const std::uint32_t j = js[c];
-        const PairContact pc = pair_contact(xi, yi, zi, ui, vi, wi, ri, sx[j], sy[j], sz[j], dsx[j],
-                                            dsy[j], dsz[j], diam[j], L, v_scale, k, gamma);
-        bx[c] = pc.f_over_r * pc.x;
-        by[c] = pc.f_over_r * pc.y;
-        bz[c] = pc.f_over_r * pc.z;
-      }
-      for (std::uint32_t c = 0; c < count; ++c) {
-        fx += bx[c];
-        fy += by[c];
-        fz += bz[c];
+  for (std::size_t b = 0; b < blocks; ++b) {
+    alignas(64) double xi[W], yi[W], zi[W], ui[W], vi[W], wi[W], ri[W];
+    alignas(64) double fx[W] = {}, fy[W] = {}, fz[W] = {};
+    for (std::uint32_t l = 0; l < W; ++l) {
+      const std::size_t i = std::min(b * W + l, n - 1);  // lanes past the end repeat the last particle
+      xi[l] = sx[i], yi[l] = sy[i], zi[l] = sz[i];
+      ui[l] = dsx[i], vi[l] = dsy[i], wi[l] = dsz[i];
+      ri[l] = 0.5 * diam[i];
+    }
+    const std::uint32_t* __restrict js = list.sliced.data();
+    for (std::uint32_t e = list.block_offset[b]; e < list.block_offset[b + 1]; e += W) {
+#pragma omp simd aligned(fx, fy, fz : 64)
+      for (std::uint32_t l = 0; l < W; ++l) {
+        const std::uint32_t j = js[e + l];
+        const PairContact pc = pair_contact(xi[l], yi[l], zi[l], ui[l], vi[l], wi[l], ri[l], sx[j], sy[j], sz[j],
+                                            dsx[j], dsy[j], dsz[j], diam[j], L, v_scale, k, gamma);
+        fx[l] += pc.f_over_r * pc.x;
+        fy[l] += pc.f_over_r * pc.y;
+        fz[l] += pc.f_over_r * pc.z;
       }
     }
-    p.fx[i] = fx;
-    p.fy[i] = fy;
-    p.fz[i] = fz;
-    if constexpr (Measure) {
+    for (std::uint32_t l = 0; l < W && b * W + l < n; ++l) {
+      p.fx[b * W + l] = fx[l];
+      p.fy[b * W + l] = fy[l];
+      p.fz[b * W + l] = fz[l];
+    }
+  }
+  if constexpr (Measure) {
+    const std::uint32_t* __restrict nb = list.neighbour.data();
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
       double w[6] = {0, 0, 0, 0, 0, 0};
       double energy = 0, overlap_sum = 0, overlap_max = 0;
       std::uint32_t contacts = 0;
       for (std::uint32_t e = list.offset[i]; e < list.offset[i + 1]; ++e) {
         const std::uint32_t j = nb[e];
-        const PairContact pc = pair_contact(xi, yi, zi, ui, vi, wi, ri, sx[j], sy[j], sz[j], dsx[j],
-                                            dsy[j], dsz[j], diam[j], L, v_scale, k, gamma);
+        const PairContact pc = pair_contact(sx[i], sy[i], sz[i], dsx[i], dsy[i], dsz[i], 0.5 * diam[i], sx[j], sy[j],
+                                            sz[j], dsx[j], dsy[j], dsz[j], diam[j], L, v_scale, k, gamma);
         m->in_contact[e] = pc.touching;
         if (!pc.touching) continue;
         const double h = 0.5 * pc.f_over_r;

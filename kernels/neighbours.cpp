@@ -82,6 +82,33 @@ void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, Nei
     std::sort(list.neighbour.begin() + list.offset[i], list.neighbour.begin() + k,
               [&](std::uint32_t a, std::uint32_t b) { return p.id[a] < p.id[b]; });
   }
+  // Sliced-ELL copy: rows per block = its longest list.
+  constexpr std::uint32_t W = NeighbourList::kLanes;
+  const std::size_t blocks = (n + W - 1) / W;
+#pragma omp single
+  list.block_offset.assign(blocks + 1, 0);
+#pragma omp for schedule(static)
+  for (std::size_t b = 0; b < blocks; ++b) {
+    std::uint32_t rows = 0;
+    for (std::size_t i = b * W; i < std::min(n, (b + 1) * W); ++i) rows = std::max(rows, list.offset[i + 1] - list.offset[i]);
+    list.block_offset[b + 1] = rows * W;
+  }
+#pragma omp single
+  {
+    std::partial_sum(list.block_offset.begin(), list.block_offset.end(), list.block_offset.begin());
+    list.sliced.resize(list.block_offset[blocks]);
+  }
+#pragma omp for schedule(static)
+  for (std::size_t b = 0; b < blocks; ++b) {
+    const std::uint32_t rows = (list.block_offset[b + 1] - list.block_offset[b]) / W;
+    for (std::uint32_t l = 0; l < W; ++l) {
+      const std::size_t i = std::min(b * W + l, n - 1);
+      const std::uint32_t length = b * W + l < n ? list.offset[i + 1] - list.offset[i] : 0;
+      for (std::uint32_t r = 0; r < rows; ++r)
+        list.sliced[list.block_offset[b] + r * W + l] =
+            r < length ? list.neighbour[list.offset[i] + r] : static_cast<std::uint32_t>(i);
+    }
+  }
 #pragma omp single
   {
     list.sx0 = p.sx;

@@ -28,6 +28,13 @@ namespace jamdem {
 struct NeighbourList {
   std::vector<std::uint32_t> offset;     // particle i's neighbours: [offset[i], offset[i+1])
   std::vector<std::uint32_t> neighbour;  // neighbour indices (current particle order)
+  // The same lists in sliced-ELL form for the SIMD force loop: blocks of
+  // kLanes consecutive particles; block b holds rows [block_offset[b],
+  // block_offset[b+1]) of kLanes entries, row k the k-th neighbour of each
+  // particle of the block, padded with the particle itself (r = 0 adds nothing).
+  static constexpr std::uint32_t kLanes = 8;
+  std::vector<std::uint32_t> block_offset;
+  std::vector<std::uint32_t> sliced;
   AlignedVector<double> sx0, sy0, sz0;   // reduced positions at the build
   double box_at_build = 0;
   double skin = 0;         // absolute skin length

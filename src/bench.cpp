@@ -15,19 +15,19 @@ namespace jamdem {
 
 namespace fs = std::filesystem;
 
-double run_bench(const Profile& profile, const BenchOptions& o) {
-  // The preparation: the profile's protocol, ending at o.phi.
+State prepared_state(const Profile& profile, double phi_target, const fs::path& state) {
+  // The preparation: the profile's protocol, ending at phi_target.
   const double rate_S = rate_from_label("S", time_unit(profile.scene.material, profile.scene.mean_diameter));
   const double prepare_rate = std::min(rate_S, profile.protocol.rate);  // the faster compression
   char phi[32], rate[32];
-  std::snprintf(phi, sizeof phi, "%.17g", o.phi);
+  std::snprintf(phi, sizeof phi, "%.17g", phi_target);
   std::snprintf(rate, sizeof rate, "%.17g", prepare_rate);
   const Profile prepare = parse_profile(profile.resolved, profile.source,
                                         {std::string("protocol.phi_end=") + phi, std::string("protocol.rate=") + rate,
                                          "output.every_phi=1e-2", "output.checkpoint_every_s=0"});
   const std::size_t key = std::hash<std::string>{}(prepare.resolved);
   const fs::path cache = fs::temp_directory_path() / "jamdem-bench";
-  const fs::path state_file = o.state.empty() ? cache / ("state-" + std::to_string(key) + ".h5") : o.state;
+  const fs::path state_file = state.empty() ? cache / ("state-" + std::to_string(key) + ".h5") : state;
   if (!fs::exists(state_file)) {
     std::cerr << "bench: preparing the state (once; cached in " << state_file << ")\n";
     const fs::path prep_run = cache / ("prepare-" + std::to_string(key));
@@ -36,12 +36,30 @@ double run_bench(const Profile& profile, const BenchOptions& o) {
     fs::copy_file(list_checkpoints(prep_run).front(), state_file, fs::copy_options::overwrite_existing);
     fs::remove_all(prep_run);
   }
-  const State prepared = read_checkpoint(state_file, prepare.resolved);
+  const std::string stored = checkpoint_profile(state_file);
+  State prepared = read_checkpoint(state_file, stored);
+  const double dt_ratio = profile.dt() / parse_profile(stored, state_file.string()).dt();
+  for (auto* a : {&prepared.particles.dsx, &prepared.particles.dsy, &prepared.particles.dsz})
+    for (double& v : *a) v *= dt_ratio;
+  // Keep the state's time and box: the phase restarts at its current L.
+  prepared.phase_start_box = prepared.box_length(parse_profile(stored, state_file.string()).dt());
+  prepared.phase_start_step = prepared.step;
+  prepared.strain_rate = 0;
+  return prepared;
+}
 
+double run_bench(const Profile& profile, const BenchOptions& o) {
+  const State prepared = prepared_state(profile, o.phi, o.state);
+  const fs::path cache = fs::temp_directory_path() / "jamdem-bench";
   std::vector<double> rates;
+  CampaignResult res;
   for (int r = 0; r < o.repeat; ++r) {
     const fs::path run = cache / ("timed-" + std::to_string(::getpid()));
-    const CampaignResult res = time_compression(profile, prepared, run, o.steps);
+    res = time_compression(profile, prepared, run, o.steps);
+    if (!o.keep.empty() && r == o.repeat - 1) {
+      fs::remove_all(o.keep);
+      fs::rename(run, o.keep);
+    }
     fs::remove_all(run);
     rates.push_back(res.particle_steps_per_second);
     std::printf("repetition %d: %.4g particle-steps/s\n", r + 1, res.particle_steps_per_second);
@@ -55,6 +73,8 @@ double run_bench(const Profile& profile, const BenchOptions& o) {
   const double xxxs_steps = std::log(0.70 / 0.60) / (-rate_from_label("XXXS", tu) * profile.dt());
   std::printf("N = %.0f, phi = %.3f, %d threads, %lld steps x %d\n", N, o.phi, threads,
               static_cast<long long>(o.steps), o.repeat);
+  std::printf("neighbour-list entries per particle: %.2f, rebuilds per 1000 steps: %.2f\n",
+              res.list_entries_per_particle, 1000.0 * static_cast<double>(res.rebuilds) / static_cast<double>(o.steps));
   std::printf("particle-steps/s: %.4g\n", median);
   std::printf("ns per particle-step per core: %.2f\n", 1e9 * threads / median);
   std::printf("projected XXXS campaign (phi 0.60 -> 0.70, %.3g steps) at this N: %.1f h\n", xxxs_steps,

@@ -4,9 +4,13 @@
 // rate S or the profile's rate if faster) and cached as a checkpoint; then a
 // production-like stretch of compression at the profile's rate, with series
 // output and checkpoints at the profile's cadence, is timed several times.
+// An explicit prepared state (--state) may come from another dt: its
+// velocities are carried over (ds scales with dt), so one prepared state
+// serves a whole speed-accuracy scan.
 #include <filesystem>
 
 #include "src/profile.hpp"
+#include "src/state.hpp"
 
 namespace jamdem {
 
@@ -15,7 +19,12 @@ struct BenchOptions {
   std::int64_t steps = 20000;
   int repeat = 3;
   std::filesystem::path state;  // prepared state; default: a cache file per scene
+  std::filesystem::path keep;   // keep the last repetition's run directory here
 };
+
+// The profile's scene prepared to `phi` (cached, or in `state` if given),
+// velocities scaled to the profile's dt, ready for a new phase.
+State prepared_state(const Profile& profile, double phi, const std::filesystem::path& state = {});
 
 // Prints the results; returns the median particle-steps per second.
 double run_bench(const Profile& profile, const BenchOptions& options);

@@ -138,6 +138,9 @@ class Driver {
     checkpoint();
     r.steps = st_.step - first_step;
     r.rows = series_.rows();
+    r.rebuilds = engine_.neighbours().builds;
+    r.list_entries_per_particle =
+        static_cast<double>(engine_.neighbours().entries()) / static_cast<double>(st_.particles.size());
     r.wall_seconds = seconds_since(start);
     r.particle_steps_per_second =
         static_cast<double>(r.steps) * static_cast<double>(profile_.scene.particles) / r.wall_seconds;

@@ -17,6 +17,8 @@ struct CampaignResult {
   double wall_seconds = 0;
   double particle_steps_per_second = 0;
   int stopped_by = 0;  // the signal that stopped it, or 0 when it finished
+  std::int64_t rebuilds = 0;  // neighbour-list builds in this invocation
+  double list_entries_per_particle = 0;  // at the end (full lists: both ways)
 };
 
 CampaignResult run_campaign(const Profile& profile, const std::filesystem::path& out, bool overwrite);

@@ -7,6 +7,7 @@
 #include <cstring>
 
 #include "src/h5.hpp"
+#include "src/profile.hpp"
 
 namespace jamdem {
 
@@ -176,6 +177,8 @@ fs::path write_checkpoint(const fs::path& run, const State& st, const std::strin
     for (const auto& [k, v] : s.integers) h5::write_attribute(file, k, v);
     for (const auto& [k, v] : s.reals) h5::write_attribute(file, k, v);
     h5::write_attribute(file, "profile", profile);
+    // For readers (bench/compare-lammps): not part of the state, not hashed.
+    h5::write_attribute(file, "box_length", st.box_length(parse_profile(profile, "<checkpoint>").dt()));
     h5::write_attribute(file, "content_hash", static_cast<std::int64_t>(content_hash(c, s, rng, profile)));
     h5::check(H5Fflush(file, H5F_SCOPE_GLOBAL), "flush " + tmp.string());
     h5::check(H5Fclose(file.release()), "close " + tmp.string());
@@ -240,6 +243,16 @@ State read_checkpoint(const fs::path& file_path, const std::string& profile) {
     return st;
   } catch (const h5::Error& e) {
     throw CheckpointError(std::string("unreadable: ") + e.what() + " (truncated or corrupted)");
+  }
+}
+
+std::string checkpoint_profile(const fs::path& file_path) {
+  h5::quiet();
+  try {
+    h5::Handle file(h5::check(H5Fopen(file_path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "open"), H5Fclose);
+    return read_text_attribute(file, "profile");
+  } catch (const h5::Error& e) {
+    throw CheckpointError("cannot read " + file_path.string() + ": " + e.what());
   }
 }
 

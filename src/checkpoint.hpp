@@ -27,6 +27,9 @@ std::filesystem::path write_checkpoint(const std::filesystem::path& run, const S
 // Read and verify one checkpoint (throws CheckpointError naming the problem).
 State read_checkpoint(const std::filesystem::path& file, const std::string& profile);
 
+// The resolved profile a checkpoint was written under.
+std::string checkpoint_profile(const std::filesystem::path& file);
+
 // Checkpoints in RUN, newest first.
 std::vector<std::filesystem::path> list_checkpoints(const std::filesystem::path& run);
 

@@ -59,6 +59,8 @@ int main(int argc, char** argv) {
   bench->add_option("--steps", bench_options.steps, "steps per repetition (default 20000)");
   bench->add_option("--repeat", bench_options.repeat, "repetitions; the median is reported (default 3)");
   bench->add_option("--state", state_file, "prepared state file (written if missing)");
+  std::string keep;
+  bench->add_option("--keep", keep, "keep the last repetition's run directory (series.h5) here");
 
   CLI::App* keys = app.add_subcommand("keys", "print every profile key as a Markdown table");
 
@@ -81,6 +83,7 @@ int main(int argc, char** argv) {
     const jamdem::Profile profile = jamdem::load_profile(profile_path, overrides);
     if (*bench) {
       bench_options.state = state_file;
+      bench_options.keep = keep;
       jamdem::run_bench(profile, bench_options);
       return 0;
     }

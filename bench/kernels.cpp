@@ -1,0 +1,176 @@
+// Kernel benchmarks at N = 1000, 3375, 27000, 85184 in a jammed state
+// (phi = 0.66), on 1 and 2 threads. Counters: particles per second (for the
+// per-step kernels: particle-steps per second).
+//
+// States are prepared once and cached in $TMPDIR/jamdem-bench/: N = 1000,
+// 1331 and 3375 as `jamdem bench` prepares them (the demo protocol, then
+// rate S to phi = 0.66); 27000 and 85184 are the 1000 and 1331 states tiled
+// 3x3x3 and 4x4x4 (periodic copies: the local structure the kernels see is
+// that of the same jammed packing).
+#include <benchmark/benchmark.h>
+#include <omp.h>
+
+#include <cmath>
+#include <filesystem>
+#include <map>
+
+#include "kernels/contact_forces.hpp"
+#include "kernels/integrate.hpp"
+#include "src/bench.hpp"
+#include "src/checkpoint.hpp"
+#include "src/engine.hpp"
+#include "src/observables.hpp"
+#include "src/prepare.hpp"
+
+namespace jamdem {
+namespace {
+
+namespace fs = std::filesystem;
+
+// The demo's scene (rate XS) at N particles.
+Profile bench_profile(std::int64_t n) {
+  return load_profile(JAMDEM_SOURCE_DIR "/profiles/demo.toml", {"scene.particles=" + std::to_string(n)});
+}
+
+// Periodic copies of a state, k per axis.
+State tiled(const State& base, int k) {
+  const Particles& b = base.particles;
+  State st = base;
+  Particles& p = st.particles;
+  const std::size_t n = b.size();
+  p.resize(n * k * k * k);
+  std::size_t i = 0;
+  for (int z = 0; z < k; ++z)
+    for (int y = 0; y < k; ++y)
+      for (int x = 0; x < k; ++x)
+        for (std::size_t j = 0; j < n; ++j, ++i) {
+          p.sx[i] = (b.sx[j] + x) / k, p.sy[i] = (b.sy[j] + y) / k, p.sz[i] = (b.sz[j] + z) / k;
+          p.dsx[i] = b.dsx[j] / k, p.dsy[i] = b.dsy[j] / k, p.dsz[i] = b.dsz[j] / k;
+          p.diameter[i] = b.diameter[j];
+          p.inv_mass[i] = b.inv_mass[j];
+        }
+  st.phase_start_box = base.box_length(bench_profile(n).dt()) * k;
+  st.phase_start_step = st.step;
+  return st;
+}
+
+const State& jammed(std::int64_t n) {
+  static std::map<std::int64_t, State> states;
+  if (auto it = states.find(n); it != states.end()) return it->second;
+  const fs::path cache = fs::temp_directory_path() / "jamdem-bench" / ("kernel-state-" + std::to_string(n) + ".h5");
+  const Profile profile = bench_profile(n);
+  if (!fs::exists(cache)) {
+    fs::create_directories(cache.parent_path());
+    State st = n == 27000   ? tiled(jammed(1000), 3)
+               : n == 85184 ? tiled(jammed(1331), 4)
+                            : prepared_state(profile, 0.66);
+    const fs::path written = write_checkpoint(cache.parent_path(), st, profile.resolved, 1000);
+    fs::rename(written, cache);
+  }
+  return states[n] = read_checkpoint(cache, profile.resolved);
+}
+
+// A ready engine on a copy of the jammed state, lists built.
+struct Setup {
+  Profile profile;
+  State st;
+  Engine engine;
+  explicit Setup(std::int64_t n) : profile(bench_profile(n)), st(jammed(n)), engine(profile, st) {
+    engine.run(1, false);
+  }
+};
+
+void per_particle(benchmark::State& state, std::size_t n) {
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * n));
+  state.counters["particle-steps/s"] =
+      benchmark::Counter(static_cast<double>(state.iterations() * n), benchmark::Counter::kIsRate);
+}
+
+void BM_CellsAndMortonOrder(benchmark::State& state) {
+  Setup s(state.range(0));
+  omp_set_num_threads(static_cast<int>(state.range(1)));
+  CellGrid grid;
+  for (auto _ : state) {
+    const double L = s.st.box_length(s.engine.dt());
+    grid.resize(CellGrid::cells_per_axis(L, 8.0 / 3 + 0.2));
+    s.st.particles.permute(morton_order(s.st.particles, grid));
+    fill_cell_starts(s.st.particles, grid);
+  }
+  per_particle(state, s.st.particles.size());
+}
+
+void BM_NeighbourListBuild(benchmark::State& state) {
+  Setup s(state.range(0));
+  CellGrid grid;
+  NeighbourList list;
+  const double L = s.st.box_length(s.engine.dt());
+  const int threads = static_cast<int>(state.range(1));
+  for (auto _ : state) {
+#pragma omp parallel num_threads(threads)
+    rebuild_neighbours(s.st.particles, L, 0.1 * s.profile.scene.mean_diameter, grid, list);
+  }
+  per_particle(state, s.st.particles.size());
+  state.counters["entries/particle"] = static_cast<double>(list.entries()) / static_cast<double>(s.st.particles.size());
+}
+
+void BM_ContactForces(benchmark::State& state) {
+  Setup s(state.range(0));
+  const double L = s.st.box_length(s.engine.dt());
+  const int threads = static_cast<int>(state.range(1));
+  for (auto _ : state) {
+#pragma omp parallel num_threads(threads)
+    compute_contact_forces(s.st.particles, s.engine.neighbours(), s.engine.law(), L, s.engine.dt());
+  }
+  per_particle(state, s.st.particles.size());
+}
+
+void BM_Integrate(benchmark::State& state) {
+  Setup s(state.range(0));
+  const double L = s.st.box_length(s.engine.dt());
+  const int threads = static_cast<int>(state.range(1));
+  for (auto _ : state) {
+#pragma omp parallel num_threads(threads)
+    integrate(s.st.particles, s.engine.neighbours(), L, s.engine.dt(), s.profile.scene.material.background_viscosity);
+  }
+  per_particle(state, s.st.particles.size());
+}
+
+// The full step as the engine runs it (one parallel region per 100 steps).
+void BM_Step(benchmark::State& state) {
+  Setup s(state.range(0));
+  omp_set_num_threads(static_cast<int>(state.range(1)));
+  for (auto _ : state) s.engine.run(100, false);
+  state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * 100 * s.st.particles.size()));
+  state.counters["particle-steps/s"] = benchmark::Counter(
+      static_cast<double>(state.iterations() * 100 * s.st.particles.size()), benchmark::Counter::kIsRate);
+}
+
+// An output step's extra work: the measuring force pass and the observables.
+void BM_Observables(benchmark::State& state) {
+  Setup s(state.range(0));
+  omp_set_num_threads(static_cast<int>(state.range(1)));
+  SeriesMemory memory;
+  for (auto _ : state) {
+    s.engine.run(1, true);
+    benchmark::DoNotOptimize(observe(s.profile, s.engine, memory));
+  }
+  per_particle(state, s.st.particles.size());
+}
+
+void sizes(benchmark::internal::Benchmark* b) {
+  for (std::int64_t n : {1000, 3375, 27000, 85184})
+    for (std::int64_t threads : {1, 2}) b->Args({n, threads});
+  b->ArgNames({"N", "threads"})->UseRealTime()->Unit(benchmark::kMicrosecond);
+}
+
+BENCHMARK(BM_CellsAndMortonOrder)->Apply(sizes);
+BENCHMARK(BM_NeighbourListBuild)->Apply(sizes);
+BENCHMARK(BM_ContactForces)->Apply(sizes);
+BENCHMARK(BM_Integrate)->Apply(sizes);
+BENCHMARK(BM_Step)->Apply(sizes);
+BENCHMARK(BM_Observables)->Apply(sizes);
+
+}  // namespace
+}  // namespace jamdem
+
+BENCHMARK_MAIN();
