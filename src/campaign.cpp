@@ -11,6 +11,7 @@
 #include "revision.hpp"
 #include "src/checkpoint.hpp"
 #include "src/engine.hpp"
+#include "src/events.hpp"
 #include "src/observables.hpp"
 #include "src/prepare.hpp"
 #include "src/run_directory.hpp"
@@ -195,6 +196,13 @@ class Driver {
         series_.append(last_);
         st_.series.rows = series_.rows();
         schedule_next_output(last_.phi);
+        if (auto event = detect_event(st_.events, profile_.events, last_, st_.particles, profile_.scene.mean_diameter)) {
+          series_.append(*event);
+          run_.log(format("event %lld: phi %.5f -> %.5f, peak K %.3g, p %.4g -> %.4g, %lld particles (%.1f%%)",
+                          static_cast<long long>(st_.events.events), event->phi_start, event->phi_end,
+                          event->peak_energy_ratio, event->pressure_before, event->pressure_after,
+                          static_cast<long long>(event->participants), 100 * event->participant_fraction));
+        }
       }
       if (seconds_since(last_flush_) >= o.flush_every_s) {
         series_.flush();
@@ -277,6 +285,7 @@ CampaignResult time_compression(const Profile& profile, State st, const fs::path
   run.write_profile(profile.resolved);
   SeriesWriter series((out / "series.h5").string(), attributes(profile, st));
   st.series = SeriesMemory{};
+  st.events = EventMemory{};
   Driver driver(profile, run, st, series);
   driver.enter({Phase::Compression, profile.protocol.rate, steps});
   return driver.run();
@@ -287,14 +296,15 @@ CampaignResult resume_campaign(const fs::path& out) {
   const std::string text = run.read_profile();
   const Profile profile = parse_profile(text, (out / "profile.toml").string());
   const std::string series_path = (out / "series.h5").string();
-  const std::int64_t rows_on_disk = SeriesWriter::rows_in(series_path);
+  const SeriesWriter::Counts on_disk = SeriesWriter::counts_in(series_path);
   auto loaded = load_newest_checkpoint(
       out, profile.resolved, [&](const std::string& why) { run.log("resume: " + why); },
       [&](const State& st) {
-        return st.series.rows <= rows_on_disk
+        return st.series.rows <= on_disk.rows && st.events.events <= on_disk.events
                    ? std::string()
-                   : format("it counts %lld series rows but series.h5 holds %lld", static_cast<long long>(st.series.rows),
-                            static_cast<long long>(rows_on_disk));
+                   : format("it counts %lld rows and %lld events but series.h5 holds %lld and %lld",
+                            static_cast<long long>(st.series.rows), static_cast<long long>(st.events.events),
+                            static_cast<long long>(on_disk.rows), static_cast<long long>(on_disk.events));
       });
   if (!loaded)
     throw CheckpointError("no intact checkpoint to resume from in '" + out.string() +
@@ -305,10 +315,10 @@ CampaignResult resume_campaign(const fs::path& out) {
     return {};
   }
   log_start(run, profile, st, ("resume from " + loaded->file.filename().string()).c_str());
-  if (rows_on_disk > st.series.rows)
-    run.log(format("resume: cutting series.h5 back from %lld to %lld rows", static_cast<long long>(rows_on_disk),
+  if (on_disk.rows > st.series.rows)
+    run.log(format("resume: cutting series.h5 back from %lld to %lld rows", static_cast<long long>(on_disk.rows),
                    static_cast<long long>(st.series.rows)));
-  SeriesWriter series(series_path, st.series.rows);
+  SeriesWriter series(series_path, st.series.rows, st.events.events);
   Driver driver(profile, run, st, series);
   return driver.run();
 }

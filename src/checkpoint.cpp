@@ -15,7 +15,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr std::int64_t kFormat = 1;
+constexpr std::int64_t kFormat = 2;
 
 // FNV-1a, 64 bit, over everything a checkpoint holds.
 struct Hash {
@@ -34,9 +34,11 @@ struct Hash {
 struct Columns {
   std::vector<std::vector<double>> reals;       // sx sy sz dsx dsy dsz diameter inv_mass
   std::vector<std::vector<std::int32_t>> images;  // imx imy imz
+  const std::vector<double>* event_reference[3];  // the event detector's positions (N or 0 long)
 };
 const char* kRealNames[] = {"sx", "sy", "sz", "dsx", "dsy", "dsz", "diameter", "inv_mass"};
 const char* kImageNames[] = {"imx", "imy", "imz"};
+const char* kEventReferenceNames[] = {"event_reference_x", "event_reference_y", "event_reference_z"};
 
 Columns columns_of(const State& st) {
   const Particles& p = st.particles;
@@ -52,6 +54,7 @@ Columns columns_of(const State& st) {
     c.images.emplace_back(p.size());
     for (std::size_t k = 0; k < p.size(); ++k) c.images.back()[k] = (*a)[index[k]];
   }
+  for (int a = 0; a < 3; ++a) c.event_reference[a] = &st.events.reference[a];
   return c;
 }
 
@@ -61,18 +64,29 @@ struct Scalars {
   std::vector<std::pair<const char*, double>> reals;
 };
 Scalars scalars_of(const State& st) {
+  const EventMemory& e = st.events;
   return {{{"step", st.step},
            {"phase", static_cast<std::int64_t>(st.phase)},
            {"phase_start_step", st.phase_start_step},
            {"phase_steps", st.phase_steps},
            {"series_rows", st.series.rows},
-           {"series_has_previous", st.series.has_previous}},
+           {"series_has_previous", st.series.has_previous},
+           {"events_jammed", e.jammed},
+           {"events_active", e.active},
+           {"events_baseline_rows", e.baseline_rows},
+           {"events_count", e.events},
+           {"event_start_step", e.current.start_step}},
           {{"phase_start_box", st.phase_start_box},
            {"strain_rate", st.strain_rate},
            {"series_next_output_phi", st.series.next_output_phi},
            {"series_previous_pressure", st.series.previous_pressure},
            {"series_previous_box_length", st.series.previous_box_length},
-           {"series_previous_energy_ratio", st.series.previous_energy_ratio}}};
+           {"series_previous_energy_ratio", st.series.previous_energy_ratio},
+           {"events_log_baseline", e.log_baseline},
+           {"event_phi_start", e.current.phi_start},
+           {"event_peak_energy_ratio", e.current.peak_energy_ratio},
+           {"event_pressure_before", e.current.pressure_before},
+           {"event_coordination_before", e.current.coordination_before}}};
 }
 
 std::uint64_t content_hash(const Columns& c, const Scalars& s, const std::array<std::uint64_t, 4>& rng,
@@ -80,6 +94,7 @@ std::uint64_t content_hash(const Columns& c, const Scalars& s, const std::array<
   Hash h;
   for (const auto& v : c.reals) h.add(v.data(), v.size() * sizeof(double));
   for (const auto& v : c.images) h.add(v.data(), v.size() * sizeof(std::int32_t));
+  for (const auto* v : c.event_reference) h.add(v->data(), v->size() * sizeof(double));
   for (const auto& [name, v] : s.integers) h.add(v);
   for (const auto& [name, v] : s.reals) h.add(v);
   h.add(rng.data(), sizeof rng);
@@ -97,12 +112,16 @@ void write_dataset(hid_t file, const char* name, hid_t type, hsize_t n, const vo
   h5::check(H5Dwrite(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), std::string("write ") + name);
 }
 
+// Read a dataset of length n (or, for n = kAnyLength, whatever length it has).
+constexpr std::size_t kAnyLength = ~std::size_t{0};
 template <class T>
 std::vector<T> read_dataset(hid_t file, const char* name, hid_t type, std::size_t n) {
   h5::Handle ds(h5::check(H5Dopen2(file, name, H5P_DEFAULT), std::string("open dataset ") + name), H5Dclose);
   h5::Handle space(h5::check(H5Dget_space(ds), "dataspace"), H5Sclose);
-  if (static_cast<std::size_t>(H5Sget_simple_extent_npoints(space)) != n)
-    throw CheckpointError(std::string("dataset ") + name + " has the wrong length");
+  const auto stored = static_cast<std::size_t>(H5Sget_simple_extent_npoints(space));
+  if (n == kAnyLength) n = stored;
+  if (stored != n) throw CheckpointError(std::string("dataset ") + name + " has the wrong length");
+  if (n == 0) return {};
   std::vector<T> v(n);
   h5::check(H5Dread(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()),
             std::string("read ") + name + " (checksum)");
@@ -172,6 +191,9 @@ fs::path write_checkpoint(const fs::path& run, const State& st, const std::strin
     for (std::size_t k = 0; k < c.images.size(); ++k)
       write_dataset(file, kImageNames[k], H5T_NATIVE_INT32, n, c.images[k].data());
     write_dataset(file, "rng", H5T_NATIVE_UINT64, 4, rng.data());
+    for (int a = 0; a < 3; ++a)
+      write_dataset(file, kEventReferenceNames[a], H5T_NATIVE_DOUBLE, c.event_reference[a]->size(),
+                    c.event_reference[a]->data());
     h5::write_attribute(file, "format", kFormat);
     h5::write_attribute(file, "particles", static_cast<std::int64_t>(n));
     for (const auto& [k, v] : s.integers) h5::write_attribute(file, k, v);
@@ -222,6 +244,8 @@ State read_checkpoint(const fs::path& file_path, const std::string& profile) {
       std::copy(v.begin(), v.end(), images[k]->begin());
     }
     const auto rng = read_dataset<std::uint64_t>(file, "rng", H5T_NATIVE_UINT64, 4);
+    for (int a = 0; a < 3; ++a)
+      st.events.reference[a] = read_dataset<double>(file, kEventReferenceNames[a], H5T_NATIVE_DOUBLE, kAnyLength);
     st.rng.set_state({rng[0], rng[1], rng[2], rng[3]});
     auto integer = [&](const char* k) { return read_attribute<std::int64_t>(file, k, H5T_NATIVE_INT64); };
     auto real = [&](const char* k) { return read_attribute<double>(file, k, H5T_NATIVE_DOUBLE); };
@@ -237,6 +261,17 @@ State read_checkpoint(const fs::path& file_path, const std::string& profile) {
     st.series.previous_pressure = real("series_previous_pressure");
     st.series.previous_box_length = real("series_previous_box_length");
     st.series.previous_energy_ratio = real("series_previous_energy_ratio");
+    EventMemory& e = st.events;
+    e.jammed = integer("events_jammed") != 0;
+    e.active = integer("events_active") != 0;
+    e.baseline_rows = integer("events_baseline_rows");
+    e.events = integer("events_count");
+    e.current.start_step = integer("event_start_step");
+    e.log_baseline = real("events_log_baseline");
+    e.current.phi_start = real("event_phi_start");
+    e.current.peak_energy_ratio = real("event_peak_energy_ratio");
+    e.current.pressure_before = real("event_pressure_before");
+    e.current.coordination_before = real("event_coordination_before");
     const auto stored = static_cast<std::uint64_t>(integer("content_hash"));
     if (stored != content_hash(columns_of(st), scalars_of(st), st.rng.state(), profile))
       throw CheckpointError("its content hash does not match (the file is corrupted)");

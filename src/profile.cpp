@@ -48,6 +48,10 @@ const Key kKeys[] = {
     {"output.flush_every_s", Kind::Real, "10.0", "flush the series to disk at least this often (wall s)"},
     {"output.progress_every_s", Kind::Real, "5.0", "progress line on stderr this often (wall s)"},
     {"output.elastic_K0", Kind::Real, "4e-7", "bulk modulus is reported only while E_k/E_p < K0"},
+    {"events.rise", Kind::Real, "100.0", "an event starts where K/K_a exceeds its elastic baseline by this factor"},
+    {"events.fall", Kind::Real, "10.0", "and ends where K/K_a is back within this factor of the baseline"},
+    {"events.displacement", Kind::Real, "0.1",
+     "participants moved (non-affinely) more than this over the event, in <d>"},
     {"output.checkpoint_every_s", Kind::Real, "600.0", "checkpoint at least this often (wall s); 0: never by time"},
     {"output.checkpoint_every_steps", Kind::Integer, "0", "checkpoint every this many steps; 0: never by steps"},
 };
@@ -294,6 +298,14 @@ Profile parse_profile(const std::string& text, const std::string& source,
   check.require(o.checkpoint_every_s >= 0, "output.checkpoint_every_s", "must be zero (off) or positive");
   o.checkpoint_every_steps = t.at_path("output.checkpoint_every_steps").value<std::int64_t>().value();
   check.require(o.checkpoint_every_steps >= 0, "output.checkpoint_every_steps", "must be zero (off) or positive");
+
+  EventCriteria& ev = p.events;
+  ev.rise = number(t, "events.rise");
+  ev.fall = number(t, "events.fall");
+  ev.displacement = number(t, "events.displacement");
+  check.require(ev.fall >= 1, "events.fall", "must be at least 1");
+  check.require(ev.rise > ev.fall, "events.rise", "must exceed events.fall");
+  check.require(ev.displacement > 0, "events.displacement", "must be positive");
 
   std::ostringstream resolved;
   resolved << toml::toml_formatter(t) << "\n";

@@ -53,10 +53,18 @@ struct Output {
   std::int64_t checkpoint_every_steps = 0;  // 0: off
 };
 
+// Event detection criteria (src/events.hpp).
+struct EventCriteria {
+  double rise = 100;
+  double fall = 10;
+  double displacement = 0.1;  // in units of <d>
+};
+
 struct Profile {
   Scene scene;
   Protocol protocol;
   Numerics numerics;
+  EventCriteria events;
   Output output;
   std::string source;    // where it came from (path or "<text>")
   std::string resolved;  // the complete profile, defaults filled in, as TOML

@@ -1,13 +1,16 @@
 #pragma once
-// RUN/series.h5: one extendable, chunked 1-D dataset per observable under
-// /series/ (stress is n x 3 x 3), appended row by row. The file is written in
-// HDF5's single-writer/multiple-reader mode, so h5py, `jamdem status` and the
-// plots can read it while the run appends, and a killed run leaves a file
-// that opens, holding every row up to the last flush.
+// RUN/series.h5: the time series, one extendable, chunked 1-D dataset per
+// observable under /series/ (stress is n x 3 x 3), and the event catalogue,
+// one dataset per field under /events/ (center is n x 3), appended row by
+// row. The file is written in HDF5's single-writer/multiple-reader mode, so
+// h5py, `jamdem status` and the plots can read it while the run appends, and
+// a killed run leaves a file that opens, holding every row up to the last
+// flush.
 #include <map>
 #include <string>
 #include <vector>
 
+#include "src/events.hpp"
 #include "src/h5.hpp"
 #include "src/observables.hpp"
 
@@ -24,32 +27,42 @@ class SeriesWriter {
  public:
   // Create a new file (it must not exist).
   SeriesWriter(const std::string& path, const SeriesAttributes& attributes);
-  // Reopen an existing file, cut back to its first `rows` rows (a resume:
-  // whatever was written after the checkpoint goes).
-  SeriesWriter(const std::string& path, std::int64_t rows);
+  // Reopen an existing file, cut back to its first `rows` rows and `events`
+  // events (a resume: whatever was written after the checkpoint goes).
+  SeriesWriter(const std::string& path, std::int64_t rows, std::int64_t events);
   ~SeriesWriter();
-  // Complete rows in an existing file (rows every dataset has).
-  static std::int64_t rows_in(const std::string& path);
   SeriesWriter(const SeriesWriter&) = delete;
   SeriesWriter& operator=(const SeriesWriter&) = delete;
 
+  // Complete rows and events in an existing file (what every dataset has).
+  struct Counts {
+    std::int64_t rows = 0, events = 0;
+  };
+  static Counts counts_in(const std::string& path);
+
   void append(const Sample& s);
+  void append(const Event& e);
   // Flush to the operating system; `durable` also waits for the disk.
   void flush(bool durable = false);
-  std::int64_t rows() const { return rows_; }
+  std::int64_t rows() const { return series_.rows; }
+  std::int64_t events() const { return events_.rows; }
 
  private:
   struct Column {
-    std::string name;
+    std::string path;  // e.g. "series/pressure"
     h5::Handle dataset;
-    int width;  // values per row: 1, or 9 for the stress tensor
+    int width;  // values per row: 1, 3 or 9
     bool integer;
   };
-  void open_columns();
+  struct Table {
+    std::vector<Column> columns;
+    std::int64_t rows = 0;
+  };
+  void open_tables();
+  void append_row(Table& t, const std::vector<const void*>& fields);
   std::string path_;
   h5::Handle file_;
-  std::vector<Column> columns_;
-  std::int64_t rows_ = 0;
+  Table series_, events_;
 };
 
 }  // namespace jamdem

@@ -5,6 +5,7 @@
 #include <cstdint>
 
 #include "kernels/particles.hpp"
+#include "src/event_record.hpp"
 #include "src/random.hpp"
 
 namespace jamdem {
@@ -33,6 +34,7 @@ struct State {
   double strain_rate = 0;        // edot_v of the phase (volumetric, per time)
   Random rng;
   SeriesMemory series;
+  EventMemory events;
 
   // L(t) = L_phase exp(edot_v / 3 (t - t_phase)), evaluated from the step
   // count rather than multiplied up step by step, so it carries no

@@ -85,7 +85,7 @@ class DiskFaults : public ::testing::Test {
     const auto checkpoints = list_checkpoints(run);
     ASSERT_FALSE(checkpoints.empty());
     const State st = read_checkpoint(checkpoints.front(), profile_text(run));
-    EXPECT_GE(SeriesWriter::rows_in((run / "series.h5").string()), st.series.rows);
+    EXPECT_GE(SeriesWriter::counts_in((run / "series.h5").string()).rows, st.series.rows);
   }
 };
 

@@ -1,0 +1,36 @@
+#pragma once
+// An event of the catalogue, and what the online detector (src/events.hpp)
+// carries between rows: part of the State, so a resumed run detects the same
+// events as one that never stopped.
+#include <array>
+#include <cstdint>
+#include <vector>
+
+namespace jamdem {
+
+struct Event {
+  std::int64_t start_step = 0, end_step = 0;
+  double phi_start = 0, phi_end = 0;
+  double peak_energy_ratio = 0;
+  double pressure_before = 0, pressure_after = 0;
+  double coordination_before = 0, coordination_after = 0;  // C*
+  std::int64_t participants = 0;
+  double participant_fraction = 0;
+  double radius_of_gyration = 0;  // of the participants, in the profile's length unit
+  std::array<double, 3> center{};  // their centre, in [0, L)
+};
+
+// What the detector carries between rows (part of the State: checkpointed).
+struct EventMemory {
+  bool jammed = false;
+  bool active = false;
+  double log_baseline = 0;  // running mean of log(K/K_a) over elastic rows
+  std::int64_t baseline_rows = 0;
+  std::int64_t events = 0;  // events in the catalogue
+  Event current;            // the event in progress: its "before" values
+  // Unwrapped reduced positions (s + image), id order, at the last elastic
+  // row (before an event) or at the event's start (during one).
+  std::vector<double> reference[3];
+};
+
+}  // namespace jamdem

@@ -1,0 +1,106 @@
+#include "src/events.hpp"
+
+#include <cmath>
+#include <numbers>
+
+namespace jamdem {
+
+void unwrapped_positions(const Particles& p, std::vector<double> (&out)[3]) {
+  const std::vector<std::uint32_t> index = p.index_of_id();
+  for (auto& v : out) v.resize(p.size());
+  for (std::size_t k = 0; k < p.size(); ++k) {
+    const std::uint32_t i = index[k];
+    out[0][k] = p.sx[i] + p.imx[i];
+    out[1][k] = p.sy[i] + p.imy[i];
+    out[2][k] = p.sz[i] + p.imz[i];
+  }
+}
+
+void measure_participants(const std::vector<double> (&before)[3], const std::vector<double> (&after)[3], double L,
+                          double threshold, Event& e) {
+  const std::size_t n = before[0].size();
+  // Centre by circular means per axis (the box is periodic), then the
+  // radius of gyration with minimum-image distances to it.
+  double c[3][2] = {{0, 0}, {0, 0}, {0, 0}};
+  std::vector<std::size_t> moved;
+  for (std::size_t i = 0; i < n; ++i) {
+    double d2 = 0;
+    for (int a = 0; a < 3; ++a) d2 += std::pow(L * (after[a][i] - before[a][i]), 2);
+    if (d2 <= threshold * threshold) continue;
+    moved.push_back(i);
+    for (int a = 0; a < 3; ++a) {
+      const double angle = 2 * std::numbers::pi * (after[a][i] - std::floor(after[a][i]));
+      c[a][0] += std::cos(angle);
+      c[a][1] += std::sin(angle);
+    }
+  }
+  e.participants = static_cast<std::int64_t>(moved.size());
+  e.participant_fraction = n ? static_cast<double>(moved.size()) / static_cast<double>(n) : 0;
+  e.radius_of_gyration = 0;
+  e.center = {0, 0, 0};
+  if (moved.empty()) return;
+  double centre[3];
+  for (int a = 0; a < 3; ++a) {
+    const double angle = std::atan2(c[a][1], c[a][0]);
+    centre[a] = angle / (2 * std::numbers::pi) + (angle < 0 ? 1 : 0);
+    e.center[a] = L * centre[a];
+  }
+  double r2 = 0;
+  for (std::size_t i : moved)
+    for (int a = 0; a < 3; ++a) r2 += std::pow(L * minimum_image(after[a][i] - centre[a]), 2);
+  e.radius_of_gyration = std::sqrt(r2 / static_cast<double>(moved.size()));
+}
+
+namespace {
+
+// This row is elastic: it is the "before" of the next event.
+void remember_elastic_row(EventMemory& m, const Sample& row) {
+  m.current.start_step = row.step;
+  m.current.phi_start = row.phi;
+  m.current.pressure_before = row.pressure;
+  m.current.coordination_before = row.coordination_nonrattler;
+}
+
+}  // namespace
+
+std::optional<Event> detect_event(EventMemory& m, const EventCriteria& criteria, const Sample& row,
+                                  const Particles& particles, double mean_diameter) {
+  constexpr double kBaselineWeight = 0.1;  // running mean over about ten rows
+  const double log_ratio = std::log(row.energy_ratio / row.affine_energy_ratio);
+  if (!m.jammed) {
+    if (!(row.energy_ratio < 1)) return std::nullopt;
+    m.jammed = true;
+    m.log_baseline = log_ratio;
+  }
+  if (!m.active) {
+    if (m.baseline_rows >= 3 && log_ratio > m.log_baseline + std::log(criteria.rise)) {
+      m.active = true;  // the reference positions stay those of the last elastic row
+      m.current.peak_energy_ratio = row.energy_ratio;
+      return std::nullopt;
+    }
+    if (std::isfinite(log_ratio)) {
+      m.log_baseline += (m.baseline_rows ? kBaselineWeight : 1.0) * (log_ratio - m.log_baseline);
+      ++m.baseline_rows;
+    }
+    remember_elastic_row(m, row);
+    unwrapped_positions(particles, m.reference);
+    return std::nullopt;
+  }
+  m.current.peak_energy_ratio = std::max(m.current.peak_energy_ratio, row.energy_ratio);
+  if (!(log_ratio < m.log_baseline + std::log(criteria.fall))) return std::nullopt;
+  Event e = m.current;
+  e.end_step = row.step;
+  e.phi_end = row.phi;
+  e.pressure_after = row.pressure;
+  e.coordination_after = row.coordination_nonrattler;
+  std::vector<double> now[3];
+  unwrapped_positions(particles, now);
+  measure_participants(m.reference, now, row.box_length, criteria.displacement * mean_diameter, e);
+  m.active = false;
+  ++m.events;
+  for (int a = 0; a < 3; ++a) m.reference[a] = std::move(now[a]);  // this row is elastic again
+  remember_elastic_row(m, row);
+  return e;
+}
+
+}  // namespace jamdem

@@ -1,0 +1,38 @@
+#pragma once
+// Online detection of plastic events (SPEC section 7) from the time series.
+//
+// Criteria. The elastic baseline of K = E_k/E_p scales with the affine
+// K_a (both go as the rate squared), so the detector follows the ratio
+// K/K_a: its baseline is a running mean of log(K/K_a) over elastic rows
+// after jamming (the first row with K < 1). An event starts at the first row
+// where K/K_a exceeds the baseline by the factor `rise` (default 100: two
+// orders of magnitude), and ends at the first later row where it is back
+// within the factor `fall` (default 10). A renewed rise before the fall
+// extends the same event (overlapping events merge). Participants are the
+// particles whose non-affine displacement between the last elastic row
+// before the event and its end exceeds `displacement` <d>. The time
+// resolution is the series' (output.every_phi).
+#include <optional>
+#include <vector>
+
+#include "kernels/particles.hpp"
+#include "src/event_record.hpp"
+#include "src/observables.hpp"
+#include "src/profile.hpp"
+
+namespace jamdem {
+
+// Unwrapped reduced positions of all particles, id order.
+void unwrapped_positions(const Particles& p, std::vector<double> (&out)[3]);
+
+// Feed one row of the series with the particles at that row; returns the
+// event that has just ended, if one has.
+std::optional<Event> detect_event(EventMemory& memory, const EventCriteria& criteria, const Sample& row,
+                                  const Particles& particles, double mean_diameter);
+
+// Participants of the displacement between two unwrapped snapshots at box
+// side L, and their extent (used by detect_event, tested on its own).
+void measure_participants(const std::vector<double> (&before)[3], const std::vector<double> (&after)[3], double L,
+                          double threshold, Event& event);
+
+}  // namespace jamdem
