@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <iostream>
 
+#include "src/analysis.hpp"
 #include "src/bench.hpp"
 #include "src/campaign.hpp"
 #include "src/profile.hpp"
@@ -62,12 +63,20 @@ int main(int argc, char** argv) {
   std::string keep;
   bench->add_option("--keep", keep, "keep the last repetition's run directory (series.h5) here");
 
+  std::vector<std::string> runs;
+  CLI::App* analyze = app.add_subcommand("analyze", "jamming, state line, K baseline and events of runs");
+  analyze->add_option("runs", runs, "run directories")->required();
+
   CLI::App* keys = app.add_subcommand("keys", "print every profile key as a Markdown table");
 
   CLI11_PARSE(app, argc, argv);
   try {
     if (*keys) {
       std::cout << jamdem::profile_reference();
+      return 0;
+    }
+    if (*analyze) {
+      for (const std::string& r : runs) std::cout << jamdem::analyze_run(r) << '\n';
       return 0;
     }
     if (*status) {

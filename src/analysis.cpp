@@ -1,0 +1,165 @@
+#include "src/analysis.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <sstream>
+#include <toml++/toml.h>
+
+#include "src/h5.hpp"
+#include "src/run_directory.hpp"
+
+namespace jamdem {
+
+namespace fs = std::filesystem;
+
+StateLine fit_state_line(const std::vector<double>& phi, const std::vector<double>& p) {
+  const auto n = static_cast<Eigen::Index>(phi.size());
+  Eigen::MatrixXd A(n, 2);
+  Eigen::VectorXd b(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    A(i, 0) = phi[i];
+    A(i, 1) = 1;
+    b(i) = p[i];
+  }
+  const Eigen::Vector2d x = A.colPivHouseholderQr().solve(b);  // p = x0 phi + x1
+  StateLine line;
+  line.p0 = x(0);
+  line.phi_J = -x(1) / x(0);
+  line.phi_from = phi.front();
+  line.phi_to = phi.back();
+  line.rows = static_cast<int>(n);
+  return line;
+}
+
+double first_jamming(const std::vector<double>& phi, const std::vector<double>& K) {
+  for (std::size_t i = 1; i < K.size(); ++i)
+    if (K[i] < 1 && K[i - 1] >= 1) {
+      if (!std::isfinite(K[i - 1])) return phi[i];
+      const double t = std::log(K[i - 1]) / (std::log(K[i - 1]) - std::log(K[i]));
+      return phi[i - 1] + t * (phi[i] - phi[i - 1]);
+    }
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
+namespace {
+
+std::vector<double> read_column(hid_t file, const std::string& name) {
+  if (H5Lexists(file, name.c_str(), H5P_DEFAULT) <= 0) return {};
+  h5::Handle ds(h5::check(H5Dopen2(file, name.c_str(), H5P_DEFAULT), "open /" + name), H5Dclose);
+  h5::Handle space(h5::check(H5Dget_space(ds), "dataspace"), H5Sclose);
+  std::vector<double> v(static_cast<std::size_t>(H5Sget_simple_extent_npoints(space)));
+  if (!v.empty()) h5::check(H5Dread(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), "read /" + name);
+  return v;
+}
+
+double read_attribute(hid_t file, const char* name) {
+  h5::Handle a(h5::check(H5Aopen(file, name, H5P_DEFAULT), std::string("attribute ") + name), H5Aclose);
+  double v = 0;
+  h5::check(H5Aread(a, H5T_NATIVE_DOUBLE, &v), std::string("read attribute ") + name);
+  return v;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+}  // namespace
+
+std::string analyze_run(const fs::path& run) {
+  const fs::path file_path = run / "series.h5";
+  if (!fs::exists(file_path)) throw RunDirectoryError("'" + run.string() + "' holds no series.h5 to analyze");
+  h5::quiet();
+  h5::Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
+  hbool_t clear = true;  // a run in progress, or killed, leaves the file marked open
+  H5Pset(fapl, "clear_status_flags", &clear);
+  h5::Handle file(h5::check(H5Fopen(file_path.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, fapl),
+                            "open " + file_path.string()),
+                  H5Fclose);
+  const auto phi = read_column(file, "series/phi"), p = read_column(file, "series/pressure"),
+             K = read_column(file, "series/energy_ratio"), C = read_column(file, "series/coordination_nonrattler");
+  const auto ev_from = read_column(file, "events/phi_start"), ev_to = read_column(file, "events/phi_end"),
+             ev_fraction = read_column(file, "events/participant_fraction"),
+             ev_rg = read_column(file, "events/radius_of_gyration");
+  const std::size_t rows = std::min({phi.size(), p.size(), K.size(), C.size()});
+  const std::size_t events = std::min({ev_from.size(), ev_to.size(), ev_fraction.size(), ev_rg.size()});
+
+  toml::table summary{{"run", run.string()}, {"rows", static_cast<std::int64_t>(rows)},
+                      {"events", static_cast<std::int64_t>(events)}};
+  const double phi_J = first_jamming(phi, K);
+  toml::table jamming{{"phi_J", phi_J}};
+  // C* at jamming: the first defined value from phi_J on (right at jamming
+  // every particle may still be a rattler).
+  for (std::size_t i = 0; i < rows && std::isfinite(phi_J); ++i)
+    if (phi[i] >= phi_J && std::isfinite(C[i])) {
+      jamming.insert("coordination_nonrattler", C[i]);
+      jamming.insert("coordination_nonrattler_at_phi", phi[i]);
+      break;
+    }
+  summary.insert("jamming", jamming);
+
+  // Elastic stretches after jamming: the rows outside every event.
+  auto in_event = [&](double x) {
+    for (std::size_t e = 0; e < events; ++e)
+      if (x > ev_from[e] && x < ev_to[e]) return true;
+    return false;
+  };
+  toml::array lines;
+  std::vector<StateLine> fits;
+  std::map<int, std::vector<double>> K_by_decade;
+  std::vector<double> sphi, sp;
+  auto close_stretch = [&] {
+    if (sphi.size() >= 5) fits.push_back(fit_state_line(sphi, sp));
+    sphi.clear();
+    sp.clear();
+  };
+  for (std::size_t i = 0; i < rows; ++i) {
+    if (!(phi[i] > phi_J)) continue;
+    if (in_event(phi[i])) {
+      close_stretch();
+      continue;
+    }
+    sphi.push_back(phi[i]);
+    sp.push_back(p[i]);
+    K_by_decade[static_cast<int>(std::floor(std::log10(phi[i] - phi_J)))].push_back(K[i]);
+  }
+  close_stretch();
+  const double to_reduced = read_attribute(file, "mean_diameter") / read_attribute(file, "stiffness");
+  for (const StateLine& f : fits)
+    lines.push_back(toml::table{{"phi_from", f.phi_from}, {"phi_to", f.phi_to}, {"rows", f.rows},
+                                {"p0", f.p0}, {"p0_reduced", f.p0 * to_reduced}, {"phi_J", f.phi_J}});
+  summary.insert("state_line", lines);
+  if (fits.size() > 1) {
+    toml::array shifts;
+    for (std::size_t k = 1; k < fits.size(); ++k) shifts.push_back(fits[k].phi_J - fits[k - 1].phi_J);
+    summary.insert("phi_J_shifts", shifts);
+  }
+  toml::array baseline;
+  for (const auto& [decade, values] : K_by_decade)
+    baseline.push_back(toml::table{{"phi_minus_phi_J_decade", decade}, {"median_K", median(values)},
+                                   {"rows", static_cast<std::int64_t>(values.size())}});
+  summary.insert("K_baseline", baseline);
+  if (events > 0) {
+    std::vector<double> f(ev_fraction.begin(), ev_fraction.begin() + static_cast<std::ptrdiff_t>(events));
+    double intervals = 0;
+    for (std::size_t e = 1; e < events; ++e) intervals += ev_from[e] - ev_to[e - 1];
+    summary.insert("event_sizes",
+                   toml::table{{"participant_fraction_median", median(f)},
+                               {"participant_fraction_max", *std::max_element(f.begin(), f.end())},
+                               {"system_spanning", static_cast<std::int64_t>(std::count_if(
+                                                       f.begin(), f.end(), [](double x) { return x > 0.5; }))},
+                               {"radius_of_gyration_median", median({ev_rg.begin(), ev_rg.begin() + static_cast<std::ptrdiff_t>(events)})},
+                               {"mean_phi_interval", events > 1 ? intervals / static_cast<double>(events - 1) : 0.0}});
+  }
+  std::ostringstream text;
+  text << "# jamdem analyze: definitions in src/analysis.hpp\n" << summary << "\n";
+  std::ofstream(run / "summary.toml") << text.str();
+  return text.str();
+}
+
+}  // namespace jamdem

@@ -1,0 +1,34 @@
+#pragma once
+// `jamdem analyze RUN...`: what a run's series and event catalogue say about
+// jamming and plasticity, printed and written to RUN/summary.toml.
+//
+// Definitions. First jamming phi_J: where K = E_k/E_p first falls through 1
+// (log-linear interpolation between rows), with C* there. The state line
+// p = p0 (phi - phi_J) is fitted by least squares over each elastic stretch
+// after jamming (the rows between catalogued events, at least 5 of them), so
+// each event's shift of phi_J is the difference of the stretches' fits
+// around it. The K baseline is the median K of elastic rows per decade of
+// phi - phi_J. p0 is given in the profile's units and reduced (p0 <d>/k_n).
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace jamdem {
+
+struct StateLine {
+  double p0 = 0;      // slope dp/dphi
+  double phi_J = 0;   // where the line reaches p = 0
+  double phi_from = 0, phi_to = 0;
+  int rows = 0;
+};
+
+// Least-squares p = p0 (phi - phi_J) over the given rows.
+StateLine fit_state_line(const std::vector<double>& phi, const std::vector<double>& p);
+
+// phi where K first falls through 1 (NaN if it never does).
+double first_jamming(const std::vector<double>& phi, const std::vector<double>& K);
+
+// Analyze one run, write RUN/summary.toml, and return its text.
+std::string analyze_run(const std::filesystem::path& run);
+
+}  // namespace jamdem
