@@ -20,7 +20,7 @@ TEST(AffineStep, ReducedPositionsFixedAndBoxExactAtXXXXS) {
   Engine engine(profile, st);
   const double dt = engine.dt(), L0 = st.box_length(dt);
   const int steps = 200000;
-  for (int k = 0; k < steps; ++k) engine.advance(false);
+  engine.run(steps, false);
   for (std::size_t i = 0; i < st.particles.size(); ++i) {
     EXPECT_EQ(st.particles.sx[i], start.particles.sx[st.particles.id[i]]);
     EXPECT_EQ(st.particles.sy[i], start.particles.sy[st.particles.id[i]]);
@@ -41,6 +41,30 @@ TEST(AffineStep, BoxLengthCarriesNoAccumulatedRounding) {
   st.step = 10'000'000'000;
   const double dt = 0.007;
   EXPECT_NEAR(st.box_length(dt) / (20.0 * std::exp(-1.05e-8 / 3 * 1e10 * dt)) - 1, 0.0, 1e-15);
+}
+
+TEST(AffineStep, SinglePrecisionPositionsLoseTheStrainAtXXXS) {
+  // The failure reduced coordinates avoid: absolute float positions scaled
+  // by exp(edot dt) each step. At XXXS (paper units) edot dt per axis is
+  // 2.5e-10, below float's half-ulp (3e-8), so x * (1 + 2.5e-10) rounds back
+  // to x: the particles never follow the box.
+  const double per_step = -1.05e-7 / 3 * 0.00700689;
+  float x = 17.3f;
+  const float factor = static_cast<float>(std::exp(per_step));
+  for (int k = 0; k < 100000; ++k) x *= factor;
+  EXPECT_EQ(x, 17.3f) << "float positions kept the strain after all";
+  // Double absolute positions do move, but round every step; jamdem's L from
+  // the step count has one rounding in all.
+  double xd = 17.3;
+  for (int k = 0; k < 100000; ++k) xd *= std::exp(per_step);
+  const double exact = 17.3 * std::exp(per_step * 100000);
+  EXPECT_NE(xd, 17.3);
+  State st;
+  st.phase_start_box = 17.3;
+  st.strain_rate = -1.05e-7;
+  st.step = 100000;
+  EXPECT_LE(std::abs(st.box_length(0.00700689) - exact), std::abs(xd - exact));
+  EXPECT_NEAR(st.box_length(0.00700689) / exact - 1, 0.0, 2e-16);
 }
 
 }  // namespace
