@@ -7,6 +7,9 @@ Each RUN is a directory holding the engine's series.h5 (possibly still being
 written in SWMR mode). Every figure shows the full phi range and, when a zoom
 window is known, a zoomed copy: the window is --zoom, or else phi_J-0.01 ..
 phi_J+0.03 around the first phi where K = E_k/E_p drops below 1.
+
+The events of the catalogue (/events, absent from older files) are shaded in
+the pressure and energy-ratio panels, and summarised in events.png.
 """
 import argparse
 import sys
@@ -21,6 +24,8 @@ import numpy as np  # noqa: E402
 
 FIELDS = ("phi", "pressure", "energy_ratio", "affine_energy_ratio",
           "coordination", "coordination_nonrattler", "bulk_modulus")
+EVENT_FIELDS = ("phi_start", "phi_end", "pressure_before", "pressure_after",
+                "participant_fraction", "radius_of_gyration")
 K0_DEFAULT = 4e-7
 REDUCED = r"\,\langle d\rangle/k_n$"  # suffix of the reduced-unit labels
 
@@ -39,19 +44,25 @@ def open_series(path):
         return h5py.File(path, "r")
 
 
+def read_table(f, name, fields):
+    """The fields of group name as float arrays (empty where the group is absent)."""
+    group = f.get(name)
+    data = {k: group[k][()] if group is not None else np.empty(0) for k in fields}
+    # A live writer appends the datasets one after another: keep whole rows.
+    rows = min(len(v) for v in data.values())
+    return {k: v[:rows].astype(float) for k, v in data.items()}
+
+
 def load_run(run_dir):
-    """Read the plotted series and the attributes they need from RUN/series.h5."""
+    """Read the plotted series, events and the attributes they need from RUN/series.h5."""
     path = Path(run_dir) / "series.h5"
     if not path.is_file():
         sys.exit(f"error: {path} not found")
     with open_series(path) as f:
-        group = f.get("series")
-        data = {k: group[k][()] if group is not None else np.empty(0) for k in FIELDS}
-        # A live writer appends the datasets one after another: keep whole rows.
-        rows = min(len(v) for v in data.values())
-        run = {k: v[:rows].astype(float) for k, v in data.items()}
+        run = read_table(f, "series", FIELDS)
         attrs = f.attrs
-        run.update(rows=rows,
+        run.update(rows=len(run["phi"]),
+                   events=read_table(f, "events", EVENT_FIELDS),
                    k_n=float(attrs["stiffness"]),
                    d=float(attrs["mean_diameter"]),
                    K0=float(attrs.get("K0", K0_DEFAULT)))
@@ -59,6 +70,10 @@ def load_run(run_dir):
         rate = text_attr(attrs, "rate_label")
         run["label"] = " ".join(filter(None, [name, rate, f"N={int(attrs['particles'])}"]))
     return run
+
+
+def event_count(run):
+    return len(run["events"]["phi_start"])
 
 
 def jamming_phi(run):
@@ -75,9 +90,17 @@ def in_window(run, window):
     return {k: run[k][keep] for k in FIELDS}
 
 
+def shade_events(ax, run):
+    """Shade each event's [phi_start, phi_end] lightly in the run's colour."""
+    events = run["events"]
+    for lo, hi in zip(events["phi_start"], events["phi_end"]):
+        ax.axvspan(lo, hi, color=run["color"], alpha=0.15, lw=0)
+
+
 def draw_pressure(ax, runs, window):
-    """Reduced pressure p <d>/k_n against phi."""
+    """Reduced pressure p <d>/k_n against phi, events shaded."""
     for run in runs:
+        shade_events(ax, run)
         s = in_window(run, window)
         ax.plot(s["phi"], s["pressure"] * run["d"] / run["k_n"],
                 color=run["color"], label=run["label"])
@@ -85,8 +108,10 @@ def draw_pressure(ax, runs, window):
 
 
 def draw_energy_ratio(ax, runs, window):
-    """K (solid) and K_a (dashed) against phi, log scale, with reference lines at 1 and K0."""
+    """K (solid) and K_a (dashed) against phi, log scale, with reference lines at 1 and K0,
+    events shaded."""
     for run in runs:
+        shade_events(ax, run)
         s = in_window(run, window)
         for key, style, label in (("energy_ratio", "-", run["label"]),
                                   ("affine_energy_ratio", "--", None)):
@@ -131,13 +156,103 @@ def save_figure(path, runs, panels, ncols):
         if window is not None:
             ax.set_xlim(window)
             ax.set_title(rf"zoom: $\phi \in [{window[0]:.3f}, {window[1]:.3f}]$", fontsize="medium")
-        ax.grid(alpha=0.3)
-        if ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize="small")
+        decorate(ax)
+    write_figure(fig, path)
+
+
+def decorate(ax):
+    ax.grid(alpha=0.3)
+    if ax.get_legend_handles_labels()[0]:
+        ax.legend(fontsize="small")
+
+
+def write_figure(fig, path):
     fig.tight_layout()
     fig.savefig(path, dpi=150)
     plt.close(fig)
     print(path)
+
+
+def event_values(run):
+    """What events.png shows of one run's catalogue, in reduced units."""
+    events = run["events"]
+    return {"fraction": events["participant_fraction"],
+            # The engine appends events as they end, one at a time: k+1 follows k.
+            "gap": events["phi_start"][1:] - events["phi_end"][:-1],
+            "drop": (events["pressure_after"] - events["pressure_before"]) * run["d"] / run["k_n"],
+            "gyration": events["radius_of_gyration"] / run["d"]}
+
+
+def spans_decades(x):
+    """Whether the positive values of x span more than a decade."""
+    positive = x[x > 0]
+    return positive.size > 0 and positive.max() > 10 * positive.min()
+
+
+def for_each_run(ax, runs, samples, draw):
+    """draw(run, sample) for each run with a non-empty sample; the others get a note."""
+    for run, sample in zip(runs, samples):
+        if len(sample):
+            draw(run, sample)
+        else:
+            note = "no events" if event_count(run) == 0 else "one event, no interval"
+            # A legend entry without a marker, so that loc="best" keeps it off the data too.
+            ax.plot([], [], ls="none", label=f"{run['label']}: {note}")
+
+
+def histogram_bins(x, log):
+    """numpy's 'auto' bins for x, on log10(x > 0) if log. A single distinct value gets one
+    bin 20% wide instead of numpy's +-0.5, which would dwarf a phi interval."""
+    if log:
+        return 10 ** histogram_bins(np.log10(x[x > 0]), log=False)
+    if len(np.unique(x)) != 1:
+        return np.histogram_bin_edges(x, "auto")
+    half = 0.1 * abs(x[0]) or 0.5
+    return x[0] + np.array([-half, half])
+
+
+def draw_histogram(ax, runs, samples, log):
+    """Step histograms of samples (one per run) on shared bins, log-spaced if log."""
+    bins = histogram_bins(np.concatenate(samples), log)
+    if log:
+        ax.set_xscale("log")
+    for_each_run(ax, runs, samples, lambda run, sample: ax.hist(
+        sample, bins=bins, histtype="step", color=run["color"], label=run["label"]))
+    ax.set_ylim(0, 1.4 * ax.get_ylim()[1])  # headroom for the legend
+    ax.set_ylabel("events")
+
+
+def draw_against_fraction(ax, runs, values, key, log):
+    """values[key] against the participant fraction, one marker per event."""
+    pairs = [np.column_stack((v["fraction"], v[key])) for v in values]
+    for_each_run(ax, runs, pairs, lambda run, xy: ax.plot(
+        *xy.T, "o", ms=4, color=run["color"], label=run["label"]))
+    if log:
+        ax.set_xscale("log", nonpositive="mask")
+    ax.set_xlabel("participant fraction")
+
+
+def save_events_figure(path, runs):
+    """events.png: histograms of the participant fraction and of the phi interval between
+    consecutive events; pressure drop and radius of gyration against the fraction."""
+    values = [event_values(run) for run in runs]
+    fractions = [v["fraction"] for v in values]
+    log = spans_decades(np.concatenate(fractions))
+    if log and any(np.any(f <= 0) for f in fractions):
+        print("note: events with participant fraction 0 are off the log axes of events.png")
+    fig, axes = plt.subplots(2, 2, figsize=(11, 8.4))
+    (ax_fraction, ax_gap), (ax_drop, ax_gyration) = axes
+    draw_histogram(ax_fraction, runs, fractions, log)
+    ax_fraction.set_xlabel("participant fraction")
+    draw_histogram(ax_gap, runs, [v["gap"] for v in values], log=False)
+    ax_gap.set_xlabel(r"$\phi$ interval between consecutive events")
+    draw_against_fraction(ax_drop, runs, values, "drop", log)
+    ax_drop.set_ylabel(r"$(p_\mathrm{after} - p_\mathrm{before})" + REDUCED)
+    draw_against_fraction(ax_gyration, runs, values, "gyration", log)
+    ax_gyration.set_ylabel(r"radius of gyration / $\langle d\rangle$")
+    for ax in axes.flat:
+        decorate(ax)
+    write_figure(fig, path)
 
 
 def main():
@@ -151,6 +266,7 @@ def main():
     runs = []
     for run_dir in args.runs:
         run = load_run(run_dir)
+        print(f"{run_dir}: {event_count(run)} event(s)")
         if run["rows"] < 2:
             print(f"note: {run_dir}: {run['rows']} row(s) in series.h5, nothing to plot yet")
             continue
@@ -177,6 +293,10 @@ def main():
     # The main plot: the four quantities together, full range and zoomed.
     for window, name in zip(windows, ("overview", "overview_zoom")):
         save_figure(out / f"{name}.png", runs, [(d, window) for d in draws.values()], ncols=2)
+    if any(map(event_count, runs)):
+        save_events_figure(out / "events.png", runs)
+    else:
+        print("note: no events in any run, no events.png")
 
 
 if __name__ == "__main__":
