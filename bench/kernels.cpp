@@ -9,6 +9,7 @@
 // that of the same jammed packing).
 #include <benchmark/benchmark.h>
 #include <omp.h>
+#include <unistd.h>
 
 #include <cmath>
 #include <filesystem>
@@ -59,14 +60,19 @@ const State& jammed(std::int64_t n) {
   if (auto it = states.find(n); it != states.end()) return it->second;
   const fs::path cache = fs::temp_directory_path() / "jamdem-bench" / ("kernel-state-" + std::to_string(n) + ".h5");
   const Profile profile = bench_profile(n);
-  if (!fs::exists(cache)) {
-    fs::create_directories(cache.parent_path());
-    State st = n == 27000   ? tiled(jammed(1000), 3)
-               : n == 85184 ? tiled(jammed(1331), 4)
-                            : prepared_state(profile, 0.66);
-    const fs::path written = write_checkpoint(cache.parent_path(), st, profile.resolved, 1000);
-    fs::rename(written, cache);
+  if (fs::exists(cache)) {
+    try {
+      return states[n] = read_checkpoint(cache, profile.resolved);
+    } catch (const CheckpointError&) {
+      fs::remove(cache);  // from an older jamdem: prepare again
+    }
   }
+  fs::create_directories(cache.parent_path());
+  State st = n == 27000   ? tiled(jammed(1000), 3)
+             : n == 85184 ? tiled(jammed(1331), 4)
+                          : prepared_state(profile, 0.66);
+  const fs::path written = write_checkpoint(cache.parent_path(), st, profile.resolved, 1000);
+  fs::rename(written, cache);
   return states[n] = read_checkpoint(cache, profile.resolved);
 }
 
@@ -157,6 +163,21 @@ void BM_Observables(benchmark::State& state) {
   per_particle(state, s.st.particles.size());
 }
 
+// Writing one checkpoint (synced to disk) of the state, in $TMPDIR.
+void BM_Checkpoint(benchmark::State& state) {
+  Setup s(state.range(0));
+  const fs::path dir = fs::temp_directory_path() / ("jamdem-bench-checkpoint-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  std::uintmax_t bytes = 0;
+  for (auto _ : state) {
+    const fs::path written = write_checkpoint(dir, s.st, s.profile.resolved);
+    bytes = fs::file_size(written);
+    ++s.st.step;  // a new file name each time; the newest two are kept
+  }
+  fs::remove_all(dir);
+  state.counters["bytes"] = static_cast<double>(bytes);
+}
+
 void sizes(benchmark::internal::Benchmark* b) {
   for (std::int64_t n : {1000, 3375, 27000, 85184})
     for (std::int64_t threads : {1, 2}) b->Args({n, threads});
@@ -169,6 +190,8 @@ BENCHMARK(BM_ContactForces)->Apply(sizes);
 BENCHMARK(BM_Integrate)->Apply(sizes);
 BENCHMARK(BM_Step)->Apply(sizes);
 BENCHMARK(BM_Observables)->Apply(sizes);
+BENCHMARK(BM_Checkpoint)->ArgsProduct({{1000, 3375, 27000, 85184}, {1}})->ArgNames({"N", "threads"})
+    ->UseRealTime()->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace jamdem

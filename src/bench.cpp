@@ -28,6 +28,13 @@ State prepared_state(const Profile& profile, double phi_target, const fs::path& 
   const std::size_t key = std::hash<std::string>{}(prepare.resolved);
   const fs::path cache = fs::temp_directory_path() / "jamdem-bench";
   const fs::path state_file = state.empty() ? cache / ("state-" + std::to_string(key) + ".h5") : state;
+  if (fs::exists(state_file) && state.empty()) {
+    try {
+      (void)read_checkpoint(state_file, checkpoint_profile(state_file));
+    } catch (const CheckpointError&) {
+      fs::remove(state_file);  // a cache from an older jamdem: prepare again
+    }
+  }
   if (!fs::exists(state_file)) {
     std::cerr << "bench: preparing the state (once; cached in " << state_file << ")\n";
     const fs::path prep_run = cache / ("prepare-" + std::to_string(key));
