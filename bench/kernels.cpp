@@ -116,7 +116,9 @@ void BM_NeighbourListBuild(benchmark::State& state) {
     rebuild_neighbours(s.st.particles, L, 0.1 * s.profile.scene.mean_diameter, grid, list);
   }
   per_particle(state, s.st.particles.size());
-  state.counters["entries/particle"] = static_cast<double>(list.entries()) / static_cast<double>(s.st.particles.size());
+  const double n = static_cast<double>(s.st.particles.size());
+  state.counters["entries/particle"] = static_cast<double>(list.entries()) / n;
+  state.counters["padded/particle"] = static_cast<double>(list.sliced.size()) / n;  // sliced-ELL, with padding
 }
 
 void BM_ContactForces(benchmark::State& state) {
