@@ -61,7 +61,8 @@ add_library(jamdem_core STATIC
   src/campaign.cpp
   src/bench.cpp
   src/events.cpp
-  src/analysis.cpp)
+  src/analysis.cpp
+  src/thread_tuner.cpp)
 target_include_directories(jamdem_core PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated
                                               ${HDF5_INCLUDE_DIRS})
 target_link_libraries(jamdem_core PUBLIC jamdem_kernels Eigen3::Eigen tomlplusplus::tomlplusplus

@@ -18,6 +18,7 @@
 #include "src/series_writer.hpp"
 #include "src/signals.hpp"
 #include "src/status.hpp"
+#include "src/thread_tuner.hpp"
 
 namespace jamdem {
 
@@ -93,9 +94,10 @@ SeriesAttributes attributes(const Profile& p, const State& st) {
 // Advances a State through the rest of the protocol.
 class Driver {
  public:
-  Driver(const Profile& profile, RunDirectory& run, State& st, SeriesWriter& series)
+  Driver(const Profile& profile, RunDirectory& run, State& st, SeriesWriter& series, const RunOptions& options = {})
       : profile_(profile), run_(run), st_(st), series_(series), engine_(profile, st), phases_(plan(profile)),
-        dt_(profile.dt()), solid_(solid_volume(st.particles)) {
+        dt_(profile.dt()), solid_(solid_volume(st.particles)), adapt_threads_(options.adapt_threads),
+        tuner_(omp_get_max_threads()) {
     for (const PhasePlan& ph : phases_) total_steps_ += ph.steps;
   }
 
@@ -188,7 +190,10 @@ class Driver {
     std::int64_t last = st_.step;
     while (last < limit && !output_due(last)) ++last;
     const bool measure = last < limit;
-    engine_.run(measure ? last - st_.step + 1 : limit - st_.step, measure);
+    const auto block_start = Clock::now();
+    const std::int64_t block_steps = measure ? last - st_.step + 1 : limit - st_.step;
+    engine_.run(block_steps, measure);
+    if (adapt_threads_) adapt_threads(block_steps, seconds_since(block_start));
     try {
       if (measure) {
         engine_.check_overlaps(0.5);
@@ -219,6 +224,18 @@ class Driver {
     if (seconds_since(last_progress_) >= o.progress_every_s) progress(false);
   }
 
+  // Windows of at least a second of stepping feed the thread tuner.
+  void adapt_threads(std::int64_t steps, double seconds) {
+    window_steps_ += steps;
+    window_seconds_ += seconds;
+    if (window_seconds_ < 1.0) return;
+    const int before = tuner_.threads();
+    const int after = tuner_.update(static_cast<double>(window_steps_) / window_seconds_);
+    if (after != before) omp_set_num_threads(after);
+    window_steps_ = 0;
+    window_seconds_ = 0;
+  }
+
   void progress(bool final) {
     const double since = seconds_since(last_progress_);
     const double steps_per_s = since > 0 ? static_cast<double>(st_.step - steps_at_progress_) / since : 0;
@@ -236,8 +253,9 @@ class Driver {
     s.updated = std::chrono::duration_cast<std::chrono::seconds>(std::chrono::system_clock::now().time_since_epoch()).count();
     write_status(run_.path(), s);
     if (!final)
-      run_.log(format("[%s] step %lld  phi %.5f  p %.4g  K %.3g  %.3g particle-steps/s  %.1f%%  ETA %s", s.phase.c_str(),
-                      static_cast<long long>(s.step), s.phi, s.pressure, s.energy_ratio, s.particle_steps_per_second,
+      run_.log(format("[%s] step %lld  phi %.5f  p %.4g  K %.3g  %.3g particle-steps/s on %d threads  %.1f%%  ETA %s",
+                      s.phase.c_str(), static_cast<long long>(s.step), s.phi, s.pressure, s.energy_ratio,
+                      s.particle_steps_per_second, omp_get_max_threads(),
                       100.0 * static_cast<double>(s.step) / static_cast<double>(total_steps_),
                       duration(s.eta_seconds).c_str()));
     last_progress_ = Clock::now();
@@ -253,6 +271,10 @@ class Driver {
   double dt_, solid_;
   std::int64_t total_steps_ = 0;
   Sample last_{};
+  bool adapt_threads_;
+  ThreadTuner tuner_;
+  std::int64_t window_steps_ = 0;
+  double window_seconds_ = 0;
   Clock::time_point last_checkpoint_, last_flush_, last_progress_;
   std::int64_t steps_at_progress_ = 0, last_checkpoint_step_ = -1;
 };
@@ -268,13 +290,13 @@ void log_start(RunDirectory& run, const Profile& profile, const State& st, const
 
 }  // namespace
 
-CampaignResult run_campaign(const Profile& profile, const fs::path& out, bool overwrite) {
+CampaignResult run_campaign(const Profile& profile, const fs::path& out, bool overwrite, const RunOptions& options) {
   RunDirectory run(out, overwrite ? RunDirectory::Mode::Overwrite : RunDirectory::Mode::Create);
   run.write_profile(profile.resolved);
   State st = prepare(profile);
   log_start(run, profile, st, "new run");
   SeriesWriter series((out / "series.h5").string(), attributes(profile, st));
-  Driver driver(profile, run, st, series);
+  Driver driver(profile, run, st, series, options);
   driver.enter(Phase::Mix);
   driver.checkpoint();  // so that a run killed at once can still be resumed
   return driver.run();
@@ -291,7 +313,7 @@ CampaignResult time_compression(const Profile& profile, State st, const fs::path
   return driver.run();
 }
 
-CampaignResult resume_campaign(const fs::path& out) {
+CampaignResult resume_campaign(const fs::path& out, const RunOptions& options) {
   RunDirectory run(out, RunDirectory::Mode::Resume);
   const std::string text = run.read_profile();
   const Profile profile = parse_profile(text, (out / "profile.toml").string());
@@ -319,7 +341,7 @@ CampaignResult resume_campaign(const fs::path& out) {
     run.log(format("resume: cutting series.h5 back from %lld to %lld rows", static_cast<long long>(on_disk.rows),
                    static_cast<long long>(st.series.rows)));
   SeriesWriter series(series_path, st.series.rows, st.events.events);
-  Driver driver(profile, run, st, series);
+  Driver driver(profile, run, st, series, options);
   return driver.run();
 }
 

@@ -21,8 +21,15 @@ struct CampaignResult {
   double list_entries_per_particle = 0;  // at the end (full lists: both ways)
 };
 
-CampaignResult run_campaign(const Profile& profile, const std::filesystem::path& out, bool overwrite);
-CampaignResult resume_campaign(const std::filesystem::path& out);
+// Let the thread count follow a shared machine (src/thread_tuner.hpp): for
+// runs whose user did not fix --threads.
+struct RunOptions {
+  bool adapt_threads = false;
+};
+
+CampaignResult run_campaign(const Profile& profile, const std::filesystem::path& out, bool overwrite,
+                            const RunOptions& options = {});
+CampaignResult resume_campaign(const std::filesystem::path& out, const RunOptions& options = {});
 
 // `steps` steps of compression at the profile's rate from a prepared state,
 // with output and checkpoints as in a campaign, into `out` (for benchmarks).

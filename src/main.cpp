@@ -2,6 +2,7 @@
 #include <omp.h>
 
 #include <CLI/CLI.hpp>
+#include <cstdlib>
 #include <filesystem>
 #include <iostream>
 
@@ -35,7 +36,8 @@ int main(int argc, char** argv) {
   CLI::App* run = app.add_subcommand("run", "run a campaign from a profile");
   run->add_option("profile", profile_path, "profile (TOML); default profiles/demo.toml");
   run->add_option("--out", out, "run directory; default runs/<profile name>");
-  run->add_option("--threads", threads, "OpenMP threads (default: OMP_NUM_THREADS or all cores)")
+  run->add_option("--threads", threads,
+                  "OpenMP threads (default: OMP_NUM_THREADS, else all cores, fewer while other jobs take cores)")
       ->check(CLI::PositiveNumber);
   run->add_option("--set", overrides, "override a profile key, e.g. --set scene.particles=500")
       ->take_all();
@@ -84,8 +86,10 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (threads > 0) omp_set_num_threads(threads);
+    // Without a fixed thread count the run adapts it to a shared machine.
+    const jamdem::RunOptions options{threads == 0 && std::getenv("OMP_NUM_THREADS") == nullptr};
     if (*resume) {
-      jamdem::resume_campaign(run_dir);
+      jamdem::resume_campaign(run_dir, options);
       return 0;
     }
     if (profile_path.empty()) profile_path = default_profile();
@@ -97,7 +101,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (out.empty()) out = (fs::path("runs") / fs::path(profile_path).stem()).string();
-    jamdem::run_campaign(profile, out, overwrite);
+    jamdem::run_campaign(profile, out, overwrite, options);
   } catch (const std::exception& e) {
     std::cerr << "jamdem: error: " << e.what() << '\n';
     return 2;
