@@ -29,6 +29,7 @@ gtest_discover_tests(jamdem_tests DISCOVERY_TIMEOUT 60 PROPERTIES ${test_environ
 # End-to-end tests of the binary: bad input is refused with a clear message.
 add_executable(jamdem_cli_tests test_cli.cpp)
 target_link_libraries(jamdem_cli_tests PRIVATE GTest::gtest_main)
+target_include_directories(jamdem_cli_tests PRIVATE ${CMAKE_SOURCE_DIR})
 target_compile_definitions(jamdem_cli_tests PRIVATE JAMDEM_BINARY="$<TARGET_FILE:jamdem>"
                                                     JAMDEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(jamdem_cli_tests jamdem)

@@ -1,31 +1,18 @@
 // End-to-end: the jamdem binary on tiny profiles, and every bad input
 // refused with a message that names the problem, touching nothing on disk.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
+#include "tests/run_binary.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
-
-struct Result {
-  int status;
-  std::string output;
-};
-
-Result jamdem(const std::string& args) {
-  const std::string cmd = std::string(JAMDEM_BINARY) + " " + args + " 2>&1";
-  FILE* pipe = popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[4096];
-  while (std::size_t n = fread(buf, 1, sizeof buf, pipe)) out.append(buf, n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+using jamdem::test::jamdem;
+using jamdem::test::Result;
 
 class Cli : public ::testing::Test {
  protected:

@@ -4,7 +4,6 @@
 // bind mount (root, as CI is; skipped otherwise).
 #include <gtest/gtest.h>
 #include <sys/mount.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdio>
@@ -13,6 +12,7 @@
 
 #include "src/checkpoint.hpp"
 #include "src/series_writer.hpp"
+#include "tests/run_binary.hpp"
 #include "tests/support.hpp"
 
 namespace jamdem::test {
@@ -37,20 +37,6 @@ every_phi = 2e-5
 flush_every_s = 0.05
 checkpoint_every_steps = 1000
 )";
-
-struct Result {
-  int status;
-  std::string output;
-};
-
-Result jamdem(const std::string& args) {
-  FILE* pipe = popen((std::string(JAMDEM_BINARY) + " " + args + " 2>&1").c_str(), "r");
-  std::string out;
-  char buf[4096];
-  while (std::size_t n = fread(buf, 1, sizeof buf, pipe)) out.append(buf, n);
-  const int status = pclose(pipe);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
 
 class DiskFaults : public ::testing::Test {
  protected:
