@@ -79,3 +79,6 @@ endif()
 if(JAMDEM_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
+
+# GCC 12's own AVX-512 header warns (falsely) through Eigen's vectorised code.
+set_source_files_properties(src/observables.cpp src/analysis.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)

@@ -153,7 +153,9 @@ std::string analyze_run(const fs::path& run) {
                                {"participant_fraction_max", *std::max_element(f.begin(), f.end())},
                                {"system_spanning", static_cast<std::int64_t>(std::count_if(
                                                        f.begin(), f.end(), [](double x) { return x > 0.5; }))},
-                               {"radius_of_gyration_median", median({ev_rg.begin(), ev_rg.begin() + static_cast<std::ptrdiff_t>(events)})},
+                               {"radius_of_gyration_median_over_d",
+                                median({ev_rg.begin(), ev_rg.begin() + static_cast<std::ptrdiff_t>(events)}) /
+                                    read_attribute(file, "mean_diameter")},
                                {"mean_phi_interval", events > 1 ? intervals / static_cast<double>(events - 1) : 0.0}});
   }
   std::ostringstream text;

@@ -136,8 +136,12 @@ TEST_F(Resume, KilledTenTimesAndResumedIsBitwiseIdentical) {
     p = start({"resume", (dir / "victim").string()}, 1 + round % 3, log);
   }
   EXPECT_GE(kills, 10);
-  if (p.pid > 0 && ::kill(p.pid, 0) == 0) ASSERT_EQ(p.wait(), 0) << read_file(log);
-  if (final_state("victim").phase != Phase::Done) ASSERT_EQ(resume("victim", 3), 0) << read_file(log);
+  if (p.pid > 0 && ::kill(p.pid, 0) == 0) {
+    ASSERT_EQ(p.wait(), 0) << read_file(log);
+  }
+  if (final_state("victim").phase != Phase::Done) {
+    ASSERT_EQ(resume("victim", 3), 0) << read_file(log);
+  }
   expect_same_run("reference", "victim");
 }
 
