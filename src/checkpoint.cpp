@@ -15,7 +15,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr std::int64_t kFormat = 2;
+constexpr std::int64_t kFormat = 3;
 
 // FNV-1a, 64 bit, over everything a checkpoint holds.
 struct Hash {
@@ -86,7 +86,9 @@ Scalars scalars_of(const State& st) {
            {"event_phi_start", e.current.phi_start},
            {"event_peak_energy_ratio", e.current.peak_energy_ratio},
            {"event_pressure_before", e.current.pressure_before},
-           {"event_coordination_before", e.current.coordination_before}}};
+           {"event_coordination_before", e.current.coordination_before},
+           {"event_pressure_after", e.current.pressure_after},
+           {"event_coordination_after", e.current.coordination_after}}};
 }
 
 std::uint64_t content_hash(const Columns& c, const Scalars& s, const std::array<std::uint64_t, 4>& rng,
@@ -272,6 +274,8 @@ State read_checkpoint(const fs::path& file_path, const std::string& profile) {
     e.current.peak_energy_ratio = real("event_peak_energy_ratio");
     e.current.pressure_before = real("event_pressure_before");
     e.current.coordination_before = real("event_coordination_before");
+    e.current.pressure_after = real("event_pressure_after");
+    e.current.coordination_after = real("event_coordination_after");
     const auto stored = static_cast<std::uint64_t>(integer("content_hash"));
     if (stored != content_hash(columns_of(st), scalars_of(st), st.rng.state(), profile))
       throw CheckpointError("its content hash does not match (the file is corrupted)");

@@ -12,7 +12,7 @@ struct Event {
   std::int64_t start_step = 0, end_step = 0;
   double phi_start = 0, phi_end = 0;
   double peak_energy_ratio = 0;
-  double pressure_before = 0, pressure_after = 0;
+  double pressure_before = 0, pressure_after = 0;  // last elastic row; lowest within the event
   double coordination_before = 0, coordination_after = 0;  // C*
   std::int64_t participants = 0;
   double participant_fraction = 0;

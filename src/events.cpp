@@ -76,6 +76,8 @@ std::optional<Event> detect_event(EventMemory& m, const EventCriteria& criteria,
     if (m.baseline_rows >= 3 && log_ratio > m.log_baseline + std::log(criteria.rise)) {
       m.active = true;  // the reference positions stay those of the last elastic row
       m.current.peak_energy_ratio = row.energy_ratio;
+      m.current.pressure_after = row.pressure;
+      m.current.coordination_after = row.coordination_nonrattler;
       return std::nullopt;
     }
     if (std::isfinite(log_ratio)) {
@@ -87,12 +89,14 @@ std::optional<Event> detect_event(EventMemory& m, const EventCriteria& criteria,
     return std::nullopt;
   }
   m.current.peak_energy_ratio = std::max(m.current.peak_energy_ratio, row.energy_ratio);
+  if (row.pressure < m.current.pressure_after) {  // "after": the relaxed state, before reloading
+    m.current.pressure_after = row.pressure;
+    m.current.coordination_after = row.coordination_nonrattler;
+  }
   if (!(log_ratio < m.log_baseline + std::log(criteria.fall))) return std::nullopt;
   Event e = m.current;
   e.end_step = row.step;
   e.phi_end = row.phi;
-  e.pressure_after = row.pressure;
-  e.coordination_after = row.coordination_nonrattler;
   std::vector<double> now[3];
   unwrapped_positions(particles, now);
   measure_participants(m.reference, now, row.box_length, criteria.displacement * mean_diameter, e);

@@ -10,8 +10,11 @@
 // within the factor `fall` (default 10). A renewed rise before the fall
 // extends the same event (overlapping events merge). Participants are the
 // particles whose non-affine displacement between the last elastic row
-// before the event and its end exceeds `displacement` <d>. The time
-// resolution is the series' (output.every_phi).
+// before the event and its end exceeds `displacement` <d>. "Before" is that
+// last elastic row; "after" (pressure, C*) is the row of lowest pressure
+// within the event, the relaxed state before the compression reloads it
+// (at the end of the decay the compression has already raised p again).
+// The time resolution is the series' (output.every_phi).
 #include <optional>
 #include <vector>
 

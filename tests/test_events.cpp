@@ -62,6 +62,8 @@ TEST(Events, SeparatedEventsAreFoundWithTheirBoundsAndPeaks) {
   EXPECT_EQ(e[0].end_step, 65000);
   EXPECT_NEAR(e[0].peak_energy_ratio, 1e-4 * 1e4, 1e-9);
   EXPECT_DOUBLE_EQ(e[0].pressure_before, s.row(49).pressure);
+  EXPECT_DOUBLE_EQ(e[0].pressure_after, s.row(51).pressure);  // the lowest, just after the drop at row 50
+  EXPECT_LT(e[0].pressure_after, e[0].pressure_before);
   EXPECT_EQ(e[1].start_step, 119000);
   EXPECT_NEAR(e[1].phi_start, 0.64 + 119e-4, 1e-12);
 }
