@@ -69,8 +69,9 @@ void force_pass(Particles& p, const NeighbourList& list, const ContactLaw& law, 
   for (std::size_t b = 0; b < blocks; ++b) {
     alignas(64) double xi[W], yi[W], zi[W], ui[W], vi[W], wi[W], ri[W];
     alignas(64) double fx[W] = {}, fy[W] = {}, fz[W] = {};
+    const std::uint32_t* lane = list.lane_particle.data() + b * W;
     for (std::uint32_t l = 0; l < W; ++l) {
-      const std::size_t i = std::min(b * W + l, n - 1);  // lanes past the end repeat the last particle
+      const std::uint32_t i = lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0];  // spare lanes copy lane 0
       xi[l] = sx[i], yi[l] = sy[i], zi[l] = sz[i];
       ui[l] = dsx[i], vi[l] = dsy[i], wi[l] = dsz[i];
       ri[l] = 0.5 * diam[i];
@@ -87,10 +88,10 @@ void force_pass(Particles& p, const NeighbourList& list, const ContactLaw& law, 
         fz[l] += pc.f_over_r * pc.z;
       }
     }
-    for (std::uint32_t l = 0; l < W && b * W + l < n; ++l) {
-      p.fx[b * W + l] = fx[l];
-      p.fy[b * W + l] = fy[l];
-      p.fz[b * W + l] = fz[l];
+    for (std::uint32_t l = 0; l < W && lane[l] != NeighbourList::kNoParticle; ++l) {
+      p.fx[lane[l]] = fx[l];
+      p.fy[lane[l]] = fy[l];
+      p.fz[lane[l]] = fz[l];
     }
   }
   if constexpr (Measure) {

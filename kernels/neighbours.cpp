@@ -82,16 +82,24 @@ void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, Nei
     std::sort(list.neighbour.begin() + list.offset[i], list.neighbour.begin() + k,
               [&](std::uint32_t a, std::uint32_t b) { return p.id[a] < p.id[b]; });
   }
-  // Sliced-ELL copy: rows per block = its longest list.
-  constexpr std::uint32_t W = NeighbourList::kLanes;
-  const std::size_t blocks = (n + W - 1) / W;
+  // Sliced-ELL copy (see neighbours.hpp).
+  constexpr std::uint32_t W = NeighbourList::kLanes, kWindow = NeighbourList::kWindow;
+  const std::size_t blocks = (n + W - 1) / W, windows = (n + kWindow - 1) / kWindow;
+  auto length = [&](std::uint32_t i) { return list.offset[i + 1] - list.offset[i]; };
 #pragma omp single
-  list.block_offset.assign(blocks + 1, 0);
+  {
+    list.lane_particle.assign(blocks * W, NeighbourList::kNoParticle);
+    list.block_offset.assign(blocks + 1, 0);
+  }
 #pragma omp for schedule(static)
-  for (std::size_t b = 0; b < blocks; ++b) {
-    std::uint32_t rows = 0;
-    for (std::size_t i = b * W; i < std::min(n, (b + 1) * W); ++i) rows = std::max(rows, list.offset[i + 1] - list.offset[i]);
-    list.block_offset[b + 1] = rows * W;
+  for (std::size_t w = 0; w < windows; ++w) {
+    const std::size_t first = w * kWindow, last = std::min(n, first + kWindow);
+    std::uint32_t* lanes = list.lane_particle.data() + first;
+    std::iota(lanes, lanes + (last - first), static_cast<std::uint32_t>(first));
+    std::stable_sort(lanes, lanes + (last - first),
+                     [&](std::uint32_t a, std::uint32_t b) { return length(a) > length(b); });
+    for (std::size_t b = first / W; b * W < last; ++b)
+      list.block_offset[b + 1] = length(list.lane_particle[b * W]) * W;  // the block's longest list
   }
 #pragma omp single
   {
@@ -101,12 +109,13 @@ void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, Nei
 #pragma omp for schedule(static)
   for (std::size_t b = 0; b < blocks; ++b) {
     const std::uint32_t rows = (list.block_offset[b + 1] - list.block_offset[b]) / W;
+    const std::uint32_t first = list.lane_particle[b * W];  // always a particle
     for (std::uint32_t l = 0; l < W; ++l) {
-      const std::size_t i = std::min(b * W + l, n - 1);
-      const std::uint32_t length = b * W + l < n ? list.offset[i + 1] - list.offset[i] : 0;
+      const std::uint32_t i = list.lane_particle[b * W + l];
+      const bool real = i != NeighbourList::kNoParticle;
+      const std::uint32_t own = real ? i : first, count = real ? length(i) : 0;
       for (std::uint32_t r = 0; r < rows; ++r)
-        list.sliced[list.block_offset[b] + r * W + l] =
-            r < length ? list.neighbour[list.offset[i] + r] : static_cast<std::uint32_t>(i);
+        list.sliced[list.block_offset[b] + r * W + l] = r < count ? list.neighbour[list.offset[i] + r] : own;
     }
   }
 #pragma omp single

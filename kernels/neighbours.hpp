@@ -28,11 +28,18 @@ namespace jamdem {
 struct NeighbourList {
   std::vector<std::uint32_t> offset;     // particle i's neighbours: [offset[i], offset[i+1])
   std::vector<std::uint32_t> neighbour;  // neighbour indices (current particle order)
-  // The same lists in sliced-ELL form for the SIMD force loop: blocks of
-  // kLanes consecutive particles; block b holds rows [block_offset[b],
-  // block_offset[b+1]) of kLanes entries, row k the k-th neighbour of each
-  // particle of the block, padded with the particle itself (r = 0 adds nothing).
+  // The same lists in sliced-ELL form for the SIMD force loop (SELL-C-sigma):
+  // within each window of kWindow Morton-consecutive particles, particles are
+  // taken longest list first, kLanes to a block, so a block's lists are of
+  // nearly equal length. lane_particle[b * kLanes + l] is the particle in
+  // lane l of block b (kNoParticle past the end); block b holds rows
+  // [block_offset[b], block_offset[b+1]) of kLanes entries, row k the k-th
+  // neighbour of each lane's particle, padded with the particle itself
+  // (r = 0 adds nothing). Each particle's sum order is still its list order.
   static constexpr std::uint32_t kLanes = 8;
+  static constexpr std::uint32_t kWindow = 64;
+  static constexpr std::uint32_t kNoParticle = ~std::uint32_t{0};
+  std::vector<std::uint32_t> lane_particle;
   std::vector<std::uint32_t> block_offset;
   std::vector<std::uint32_t> sliced;
   AlignedVector<double> sx0, sy0, sz0;   // reduced positions at the build
