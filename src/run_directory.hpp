@@ -25,7 +25,6 @@ class RunDirectory {
   RunDirectory& operator=(const RunDirectory&) = delete;
 
   const std::filesystem::path& path() const { return path_; }
-  std::filesystem::path file(const char* name) const { return path_ / name; }
   void write_profile(const std::string& resolved) const;
   std::string read_profile() const;
   // A line on stderr and in log.txt.
