@@ -61,6 +61,9 @@ add_library(jamdem_core STATIC
   src/campaign.cpp
   src/bench.cpp
   src/events.cpp
+  src/frame.cpp
+  src/durable.cpp
+  src/snapshots.cpp
   src/analysis.cpp
   src/thread_tuner.cpp)
 target_include_directories(jamdem_core PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated

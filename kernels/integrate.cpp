@@ -21,8 +21,8 @@ inline void wrap(double& s, std::int32_t& image) {
   }
 }
 
-template <bool Kinetic>
-double step(Particles& p, const NeighbourList& list, double L, double dt, double gamma_b, double* kinetic) {
+template <bool Measure>
+double step(Particles& p, const NeighbourList& list, double L, double dt, double gamma_b, Velocities* v) {
   const std::size_t n = p.size();
   const double dt2_over_L = dt * dt / L;
   const double v_scale = L / (2 * dt);
@@ -36,11 +36,10 @@ double step(Particles& p, const NeighbourList& list, double L, double dt, double
     const double ux = keep * p.dsx[i] + push * p.fx[i];
     const double uy = keep * p.dsy[i] + push * p.fy[i];
     const double uz = keep * p.dsz[i] + push * p.fz[i];
-    if constexpr (Kinetic) {
-      const double vx = v_scale * (ux + p.dsx[i]);
-      const double vy = v_scale * (uy + p.dsy[i]);
-      const double vz = v_scale * (uz + p.dsz[i]);
-      kinetic[i] = 0.5 * (vx * vx + vy * vy + vz * vz) / p.inv_mass[i];
+    if constexpr (Measure) {
+      v->x[i] = v_scale * (ux + p.dsx[i]);
+      v->y[i] = v_scale * (uy + p.dsy[i]);
+      v->z[i] = v_scale * (uz + p.dsz[i]);
     }
     p.dsx[i] = ux;
     p.dsy[i] = uy;
@@ -64,9 +63,9 @@ double step(Particles& p, const NeighbourList& list, double L, double dt, double
 }  // namespace
 
 double integrate(Particles& p, const NeighbourList& list, double L, double dt, double background_viscosity,
-                 AlignedVector<double>* kinetic) {
-  return kinetic ? step<true>(p, list, L, dt, background_viscosity, kinetic->data())
-                 : step<false>(p, list, L, dt, background_viscosity, nullptr);
+                 Velocities* velocity) {
+  return velocity ? step<true>(p, list, L, dt, background_viscosity, velocity)
+                  : step<false>(p, list, L, dt, background_viscosity, nullptr);
 }
 
 }  // namespace jamdem

@@ -17,9 +17,18 @@
 
 namespace jamdem {
 
-// Advance positions by one step. When `kinetic` is given (sized to the
-// particles), also store each particle's non-affine kinetic energy
-// (1/2) m v(t)^2. Returns, for the particles of the calling thread, the
+// Non-affine central velocities v(t) of a measured step, in memory order.
+struct Velocities {
+  AlignedVector<double> x, y, z;
+  void resize(std::size_t n) {
+    x.resize(n);
+    y.resize(n);
+    z.resize(n);
+  }
+};
+
+// Advance positions by one step. When `velocity` is given (sized to the
+// particles), also store each particle's non-affine velocity v(t). Returns, for the particles of the calling thread, the
 // largest squared reduced displacement since `list` was built (NaN when a
 // position is not finite): the input of the rebuild rule and of blow-up
 // detection, at no extra pass over memory.
@@ -27,6 +36,6 @@ namespace jamdem {
 // A team function: call it from every thread of a parallel region (or from
 // serial code, for one thread). It does not wait for the other threads.
 double integrate(Particles& p, const NeighbourList& list, double L, double dt, double background_viscosity,
-                 AlignedVector<double>* kinetic = nullptr);
+                 Velocities* velocity = nullptr);
 
 }  // namespace jamdem

@@ -17,6 +17,7 @@
 #include "src/run_directory.hpp"
 #include "src/series_writer.hpp"
 #include "src/signals.hpp"
+#include "src/snapshots.hpp"
 #include "src/status.hpp"
 #include "src/thread_tuner.hpp"
 
@@ -96,8 +97,8 @@ class Driver {
  public:
   Driver(const Profile& profile, RunDirectory& run, State& st, SeriesWriter& series, const RunOptions& options = {})
       : profile_(profile), run_(run), st_(st), series_(series), engine_(profile, st), phases_(plan(profile)),
-        dt_(profile.dt()), solid_(solid_volume(st.particles)), adapt_threads_(options.adapt_threads),
-        tuner_(omp_get_max_threads()) {
+        snapshots_(run.path(), st.snapshots.count), dt_(profile.dt()), solid_(solid_volume(st.particles)),
+        adapt_threads_(options.adapt_threads), tuner_(omp_get_max_threads()) {
     for (const PhasePlan& ph : phases_) total_steps_ += ph.steps;
   }
 
@@ -109,7 +110,13 @@ class Driver {
     st_.phase = ph.phase;
     st_.strain_rate = ph.rate;
     st_.phase_steps = ph.steps;
-    if (phase == Phase::Compression) schedule_next_output(profile_.protocol.phi_start);
+    if (phase == Phase::Compression) {
+      st_.series.next_output_phi = next_level(profile_.protocol.phi_start, profile_.output.every_phi);
+      st_.snapshots.next_phi = profile_.protocol.phi_start;
+      st_.snapshots.previous_step = st_.step;
+      const Frame start = frame_of(st_.particles, nullptr);
+      for (int a = 0; a < 3; ++a) st_.snapshots.reference[a] = start.position[a];
+    }
     run_.log(format("phase %s: %lld steps from phi = %.4f", phase_name(phase), static_cast<long long>(ph.steps), phi()));
   }
 
@@ -171,10 +178,36 @@ class Driver {
     return sign * (phi_at(step) - st_.series.next_output_phi) >= 0;
   }
 
-  void schedule_next_output(double phi) {
-    const double sign = profile_.protocol.rate < 0 ? 1 : -1, every = profile_.output.every_phi;
+  // The first multiple of `every` from phi_start beyond `phi`, in the
+  // direction of the compression (or decompression).
+  double next_level(double phi, double every) const {
+    const double sign = profile_.protocol.rate < 0 ? 1 : -1;
     const double levels = std::floor(sign * (phi - profile_.protocol.phi_start) / every + 1e-9) + 1;
-    st_.series.next_output_phi = profile_.protocol.phi_start + sign * every * levels;
+    return profile_.protocol.phi_start + sign * every * levels;
+  }
+
+  // The snapshots due at this row (src/snapshots.hpp); sets the event's
+  // snapshot indices.
+  void take_snapshots(const Frame& frame, Detection& d) {
+    const SnapshotSchedule& when = profile_.snapshots;
+    SnapshotMemory& m = st_.snapshots;
+    const SnapshotRow row{last_.step, last_.time, last_.phi, last_.box_length, last_.pressure, &frame};
+    const auto taken_at = [&](std::int64_t step) { return m.count > 0 && m.previous_step == step; };
+    if (when.events && d.started) {
+      Event& e = st_.events.current;
+      const SnapshotRow before{e.start_step, static_cast<double>(e.start_step) * dt_, e.phi_start,
+                               st_.box_length_at(e.start_step, dt_), e.pressure_before, &st_.events.reference};
+      e.snapshot_before = taken_at(e.start_step)
+                              ? m.count - 1
+                              : snapshots_.write(m, before, st_.particles, "before_event", st_.events.events);
+    }
+    if (when.events && d.ended)
+      d.ended->snapshot_after = snapshots_.write(m, row, st_.particles, "after_event", st_.events.events - 1);
+    const double sign = profile_.protocol.rate < 0 ? 1 : -1;
+    if (when.every_phi > 0 && !st_.events.active && (m.count == 0 || sign * (row.phi - m.next_phi) >= 0)) {
+      if (!taken_at(row.step)) snapshots_.write(m, row, st_.particles, "phi", -1);
+      m.next_phi = next_level(row.phi, when.every_phi);
+    }
   }
 
   // Steps at most this many at a time between looks at the clock and signals.
@@ -200,13 +233,18 @@ class Driver {
         last_ = observe(profile_, engine_, st_.series);
         series_.append(last_);
         st_.series.rows = series_.rows();
-        schedule_next_output(last_.phi);
-        if (auto event = detect_event(st_.events, profile_.events, last_, st_.particles, profile_.scene.mean_diameter)) {
+        st_.series.next_output_phi = next_level(last_.phi, o.every_phi);
+        const Frame frame = frame_of(st_.particles, &engine_.velocities());
+        const bool last_row = last_.step == st_.phase_start_step + st_.phase_steps - 1;
+        Detection d = detect_event(st_.events, profile_.events, last_, frame, profile_.scene.mean_diameter, last_row);
+        take_snapshots(frame, d);
+        if (const std::optional<Event>& event = d.ended) {
           series_.append(*event);
-          run_.log(format("event %lld: phi %.5f -> %.5f, peak K %.3g, p %.4g -> %.4g, %lld particles (%.1f%%)",
+          run_.log(format("event %lld: phi %.5f -> %.5f, peak K %.3g, p %.4g -> %.4g, %lld particles (%.1f%%)%s",
                           static_cast<long long>(st_.events.events), event->phi_start, event->phi_end,
                           event->peak_energy_ratio, event->pressure_before, event->pressure_after,
-                          static_cast<long long>(event->participants), 100 * event->participant_fraction));
+                          static_cast<long long>(event->participants), 100 * event->participant_fraction,
+                          event->truncated ? ", truncated by the end of the compression" : ""));
         }
       }
       if (seconds_since(last_flush_) >= o.flush_every_s) {
@@ -214,8 +252,8 @@ class Driver {
         last_flush_ = Clock::now();
       }
     } catch (const h5::Error& e) {
-      throw h5::Error(std::string(e.what()) + ": could not write series.h5 (is the disk full or read-only?). "
-                      "The last checkpoint and the series up to it are intact: make room, then `jamdem resume " +
+      throw h5::Error(std::string(e.what()) + ": could not write the run's output (is the disk full or read-only?). "
+                      "The last checkpoint and the output up to it are intact: make room, then `jamdem resume " +
                       run_.path().string() + "`");
     }
     if ((o.checkpoint_every_s > 0 && seconds_since(last_checkpoint_) >= o.checkpoint_every_s) ||
@@ -268,6 +306,7 @@ class Driver {
   SeriesWriter& series_;
   Engine engine_;
   std::vector<PhasePlan> phases_;
+  SnapshotWriter snapshots_;
   double dt_, solid_;
   std::int64_t total_steps_ = 0;
   Sample last_{};

@@ -1,11 +1,9 @@
 #include "src/checkpoint.hpp"
 
-#include <fcntl.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <cstring>
 
+#include "src/durable.hpp"
 #include "src/h5.hpp"
 #include "src/profile.hpp"
 
@@ -15,7 +13,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr std::int64_t kFormat = 3;
+constexpr std::int64_t kFormat = 4;
 
 // FNV-1a, 64 bit, over everything a checkpoint holds.
 struct Hash {
@@ -34,11 +32,24 @@ struct Hash {
 struct Columns {
   std::vector<std::vector<double>> reals;       // sx sy sz dsx dsy dsz diameter inv_mass
   std::vector<std::vector<std::int32_t>> images;  // imx imy imz
-  const std::vector<double>* event_reference[3];  // the event detector's positions (N or 0 long)
 };
 const char* kRealNames[] = {"sx", "sy", "sz", "dsx", "dsy", "dsz", "diameter", "inv_mass"};
 const char* kImageNames[] = {"imx", "imy", "imz"};
-const char* kEventReferenceNames[] = {"event_reference_x", "event_reference_y", "event_reference_z"};
+
+// The arrays of the event detector's and the snapshot schedule's memories
+// (id order, N or 0 long), named; for a State or a const State.
+template <class S>
+auto memory_arrays(S& st) {
+  using Vector = std::conditional_t<std::is_const_v<S>, const std::vector<double>, std::vector<double>>;
+  auto& reference = st.events.reference;
+  auto& snapshot = st.snapshots.reference;
+  return std::vector<std::pair<const char*, Vector*>>{
+      {"event_reference_x", &reference.position[0]}, {"event_reference_y", &reference.position[1]},
+      {"event_reference_z", &reference.position[2]}, {"event_reference_vx", &reference.velocity[0]},
+      {"event_reference_vy", &reference.velocity[1]}, {"event_reference_vz", &reference.velocity[2]},
+      {"snapshot_reference_x", &snapshot[0]},         {"snapshot_reference_y", &snapshot[1]},
+      {"snapshot_reference_z", &snapshot[2]}};
+}
 
 Columns columns_of(const State& st) {
   const Particles& p = st.particles;
@@ -54,7 +65,6 @@ Columns columns_of(const State& st) {
     c.images.emplace_back(p.size());
     for (std::size_t k = 0; k < p.size(); ++k) c.images.back()[k] = (*a)[index[k]];
   }
-  for (int a = 0; a < 3; ++a) c.event_reference[a] = &st.events.reference[a];
   return c;
 }
 
@@ -75,7 +85,10 @@ Scalars scalars_of(const State& st) {
            {"events_active", e.active},
            {"events_baseline_rows", e.baseline_rows},
            {"events_count", e.events},
-           {"event_start_step", e.current.start_step}},
+           {"event_start_step", e.current.start_step},
+           {"event_snapshot_before", e.current.snapshot_before},
+           {"snapshots_count", st.snapshots.count},
+           {"snapshots_previous_step", st.snapshots.previous_step}},
           {{"phase_start_box", st.phase_start_box},
            {"strain_rate", st.strain_rate},
            {"series_next_output_phi", st.series.next_output_phi},
@@ -88,15 +101,16 @@ Scalars scalars_of(const State& st) {
            {"event_pressure_before", e.current.pressure_before},
            {"event_coordination_before", e.current.coordination_before},
            {"event_pressure_after", e.current.pressure_after},
-           {"event_coordination_after", e.current.coordination_after}}};
+           {"event_coordination_after", e.current.coordination_after},
+           {"snapshots_next_phi", st.snapshots.next_phi}}};
 }
 
-std::uint64_t content_hash(const Columns& c, const Scalars& s, const std::array<std::uint64_t, 4>& rng,
+std::uint64_t content_hash(const State& st, const Columns& c, const Scalars& s, const std::array<std::uint64_t, 4>& rng,
                            const std::string& profile) {
   Hash h;
   for (const auto& v : c.reals) h.add(v.data(), v.size() * sizeof(double));
   for (const auto& v : c.images) h.add(v.data(), v.size() * sizeof(std::int32_t));
-  for (const auto* v : c.event_reference) h.add(v->data(), v->size() * sizeof(double));
+  for (const auto& [name, v] : memory_arrays(st)) h.add(v->data(), v->size() * sizeof(double));
   for (const auto& [name, v] : s.integers) h.add(v);
   for (const auto& [name, v] : s.reals) h.add(v);
   h.add(rng.data(), sizeof rng);
@@ -147,14 +161,6 @@ std::string read_text_attribute(hid_t object, const char* name) {
   return s;
 }
 
-void sync_path(const fs::path& p, int flags) {
-  const int fd = ::open(p.c_str(), flags);
-  if (fd < 0) throw CheckpointError("cannot open " + p.string() + " to sync: " + std::strerror(errno));
-  const int rc = ::fsync(fd);
-  ::close(fd);
-  if (rc != 0) throw CheckpointError("cannot sync " + p.string() + ": " + std::strerror(errno));
-}
-
 std::int64_t step_of(const fs::path& p) {
   const std::string name = p.filename().string();  // checkpoint-<step>.h5
   return std::stoll(name.substr(11, name.size() - 14));
@@ -193,9 +199,7 @@ fs::path write_checkpoint(const fs::path& run, const State& st, const std::strin
     for (std::size_t k = 0; k < c.images.size(); ++k)
       write_dataset(file, kImageNames[k], H5T_NATIVE_INT32, n, c.images[k].data());
     write_dataset(file, "rng", H5T_NATIVE_UINT64, 4, rng.data());
-    for (int a = 0; a < 3; ++a)
-      write_dataset(file, kEventReferenceNames[a], H5T_NATIVE_DOUBLE, c.event_reference[a]->size(),
-                    c.event_reference[a]->data());
+    for (const auto& [name, v] : memory_arrays(st)) write_dataset(file, name, H5T_NATIVE_DOUBLE, v->size(), v->data());
     h5::write_attribute(file, "format", kFormat);
     h5::write_attribute(file, "particles", static_cast<std::int64_t>(n));
     for (const auto& [k, v] : s.integers) h5::write_attribute(file, k, v);
@@ -203,10 +207,10 @@ fs::path write_checkpoint(const fs::path& run, const State& st, const std::strin
     h5::write_attribute(file, "profile", profile);
     // For readers (bench/compare-lammps): not part of the state, not hashed.
     h5::write_attribute(file, "box_length", st.box_length(parse_profile(profile, "<checkpoint>").dt()));
-    h5::write_attribute(file, "content_hash", static_cast<std::int64_t>(content_hash(c, s, rng, profile)));
+    h5::write_attribute(file, "content_hash", static_cast<std::int64_t>(content_hash(st, c, s, rng, profile)));
     h5::check(H5Fflush(file, H5F_SCOPE_GLOBAL), "flush " + tmp.string());
     h5::check(H5Fclose(file.release()), "close " + tmp.string());
-    sync_path(tmp, O_RDONLY);
+    publish(tmp, final_path);
   } catch (const std::exception& e) {
     std::error_code ec;
     fs::remove(tmp, ec);
@@ -214,9 +218,6 @@ fs::path write_checkpoint(const fs::path& run, const State& st, const std::strin
                           "): is the disk full or the directory read-only? The previous checkpoints are intact");
   }
   std::error_code ec;
-  fs::rename(tmp, final_path, ec);
-  if (ec) throw CheckpointError("could not rename " + tmp.string() + ": " + ec.message());
-  sync_path(run, O_RDONLY | O_DIRECTORY);
   const std::vector<fs::path> all = list_checkpoints(run);
   for (std::size_t k = static_cast<std::size_t>(keep); k < all.size(); ++k) fs::remove(all[k], ec);
   return final_path;
@@ -246,8 +247,7 @@ State read_checkpoint(const fs::path& file_path, const std::string& profile) {
       std::copy(v.begin(), v.end(), images[k]->begin());
     }
     const auto rng = read_dataset<std::uint64_t>(file, "rng", H5T_NATIVE_UINT64, 4);
-    for (int a = 0; a < 3; ++a)
-      st.events.reference[a] = read_dataset<double>(file, kEventReferenceNames[a], H5T_NATIVE_DOUBLE, kAnyLength);
+    for (const auto& [name, v] : memory_arrays(st)) *v = read_dataset<double>(file, name, H5T_NATIVE_DOUBLE, kAnyLength);
     st.rng.set_state({rng[0], rng[1], rng[2], rng[3]});
     auto integer = [&](const char* k) { return read_attribute<std::int64_t>(file, k, H5T_NATIVE_INT64); };
     auto real = [&](const char* k) { return read_attribute<double>(file, k, H5T_NATIVE_DOUBLE); };
@@ -269,6 +269,10 @@ State read_checkpoint(const fs::path& file_path, const std::string& profile) {
     e.baseline_rows = integer("events_baseline_rows");
     e.events = integer("events_count");
     e.current.start_step = integer("event_start_step");
+    e.current.snapshot_before = integer("event_snapshot_before");
+    st.snapshots.count = integer("snapshots_count");
+    st.snapshots.previous_step = integer("snapshots_previous_step");
+    st.snapshots.next_phi = real("snapshots_next_phi");
     e.log_baseline = real("events_log_baseline");
     e.current.phi_start = real("event_phi_start");
     e.current.peak_energy_ratio = real("event_peak_energy_ratio");
@@ -277,7 +281,7 @@ State read_checkpoint(const fs::path& file_path, const std::string& profile) {
     e.current.pressure_after = real("event_pressure_after");
     e.current.coordination_after = real("event_coordination_after");
     const auto stored = static_cast<std::uint64_t>(integer("content_hash"));
-    if (stored != content_hash(columns_of(st), scalars_of(st), st.rng.state(), profile))
+    if (stored != content_hash(st, columns_of(st), scalars_of(st), st.rng.state(), profile))
       throw CheckpointError("its content hash does not match (the file is corrupted)");
     return st;
   } catch (const h5::Error& e) {

@@ -31,7 +31,7 @@ Engine::Engine(const Profile& profile, State& state)
       dt_(profile.dt()),
       skin_(profile.numerics.skin * profile.scene.mean_diameter),
       range_(*std::max_element(state.particles.diameter.begin(), state.particles.diameter.end()) + skin_) {
-  kinetic_.resize(state.particles.size());
+  velocity_.resize(state.particles.size());
 }
 
 namespace {
@@ -86,7 +86,7 @@ void Engine::run(std::int64_t count, bool measure_last) {
       const bool measure = measure_last && k == count - 1;
       compute_contact_forces(state_.particles, list_, law_, L, dt_, measure ? &contacts_ : nullptr);
       thread_moved2_[omp_get_thread_num()] =
-          integrate(state_.particles, list_, L, dt_, background_viscosity_, measure ? &kinetic_ : nullptr);
+          integrate(state_.particles, list_, L, dt_, background_viscosity_, measure ? &velocity_ : nullptr);
 #pragma omp barrier
     }
 #pragma omp master

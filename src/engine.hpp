@@ -13,6 +13,7 @@
 // is paid per step. Checkpoints are taken only between steps.
 #include "kernels/cells.hpp"
 #include "kernels/contact_forces.hpp"
+#include "kernels/integrate.hpp"
 #include "kernels/neighbours.hpp"
 #include "src/profile.hpp"
 #include "src/state.hpp"
@@ -46,7 +47,7 @@ class Engine {
   const State& state() const { return state_; }
   const NeighbourList& neighbours() const { return list_; }
   const ContactMeasurements& contacts() const { return contacts_; }
-  const AlignedVector<double>& kinetic_energy() const { return kinetic_; }
+  const Velocities& velocities() const { return velocity_; }  // v(t) of the last measured step
   const ContactLaw& law() const { return law_; }
 
  private:
@@ -58,7 +59,7 @@ class Engine {
   CellGrid grid_;
   NeighbourList list_;
   ContactMeasurements contacts_;
-  AlignedVector<double> kinetic_;
+  Velocities velocity_;
   double range_;          // largest interaction range, sigma_max + skin
   double moved2_ = 0;     // largest squared reduced displacement since the build
   std::vector<double> thread_moved2_;

@@ -6,6 +6,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "src/frame.hpp"
+
 namespace jamdem {
 
 struct Event {
@@ -18,6 +20,12 @@ struct Event {
   double participant_fraction = 0;
   double radius_of_gyration = 0;  // of the participants, in the profile's length unit
   std::array<double, 3> center{};  // their centre, in [0, L)
+  // Snapshots (src/snapshots.hpp) of the last elastic row before and of the
+  // row that ends the event; -1 when snapshots at events are off.
+  std::int64_t snapshot_before = -1, snapshot_after = -1;
+  // 1 when the compression ended during the event: it is catalogued at the
+  // last row, its "after" values are those reached by then.
+  std::int64_t truncated = 0;
 };
 
 // What the detector carries between rows (part of the State: checkpointed).
@@ -28,9 +36,9 @@ struct EventMemory {
   std::int64_t baseline_rows = 0;
   std::int64_t events = 0;  // events in the catalogue
   Event current;            // the event in progress: its "before" values
-  // Unwrapped reduced positions (s + image), id order, at the last elastic
-  // row (before an event) or at the event's start (during one).
-  std::vector<double> reference[3];
+  // The particles at the last elastic row: before an event, and during one
+  // (its start).
+  Frame reference;
 };
 
 }  // namespace jamdem

@@ -5,17 +5,6 @@
 
 namespace jamdem {
 
-void unwrapped_positions(const Particles& p, std::vector<double> (&out)[3]) {
-  const std::vector<std::uint32_t> index = p.index_of_id();
-  for (auto& v : out) v.resize(p.size());
-  for (std::size_t k = 0; k < p.size(); ++k) {
-    const std::uint32_t i = index[k];
-    out[0][k] = p.sx[i] + p.imx[i];
-    out[1][k] = p.sy[i] + p.imy[i];
-    out[2][k] = p.sz[i] + p.imz[i];
-  }
-}
-
 void measure_participants(const std::vector<double> (&before)[3], const std::vector<double> (&after)[3], double L,
                           double threshold, Event& e) {
   const std::size_t n = before[0].size();
@@ -63,12 +52,12 @@ void remember_elastic_row(EventMemory& m, const Sample& row) {
 
 }  // namespace
 
-std::optional<Event> detect_event(EventMemory& m, const EventCriteria& criteria, const Sample& row,
-                                  const Particles& particles, double mean_diameter) {
+Detection detect_event(EventMemory& m, const EventCriteria& criteria, const Sample& row, const Frame& frame,
+                       double mean_diameter, bool last_row) {
   constexpr double kBaselineWeight = 0.1;  // running mean over about ten rows
   const double log_ratio = std::log(row.energy_ratio / row.affine_energy_ratio);
   if (!m.jammed) {
-    if (!(row.energy_ratio < 1)) return std::nullopt;
+    if (!(row.energy_ratio < 1)) return {};
     m.jammed = true;
     m.log_baseline = log_ratio;
   }
@@ -78,33 +67,33 @@ std::optional<Event> detect_event(EventMemory& m, const EventCriteria& criteria,
       m.current.peak_energy_ratio = row.energy_ratio;
       m.current.pressure_after = row.pressure;
       m.current.coordination_after = row.coordination_nonrattler;
-      return std::nullopt;
+      return {.started = true, .ended = std::nullopt};
     }
     if (std::isfinite(log_ratio)) {
       m.log_baseline += (m.baseline_rows ? kBaselineWeight : 1.0) * (log_ratio - m.log_baseline);
       ++m.baseline_rows;
     }
     remember_elastic_row(m, row);
-    unwrapped_positions(particles, m.reference);
-    return std::nullopt;
+    m.reference = frame;
+    return {};
   }
   m.current.peak_energy_ratio = std::max(m.current.peak_energy_ratio, row.energy_ratio);
   if (row.pressure < m.current.pressure_after) {  // "after": the relaxed state, before reloading
     m.current.pressure_after = row.pressure;
     m.current.coordination_after = row.coordination_nonrattler;
   }
-  if (!(log_ratio < m.log_baseline + std::log(criteria.fall))) return std::nullopt;
+  const bool relaxed = log_ratio < m.log_baseline + std::log(criteria.fall);
+  if (!relaxed && !last_row) return {};
   Event e = m.current;
+  e.truncated = !relaxed;
   e.end_step = row.step;
   e.phi_end = row.phi;
-  std::vector<double> now[3];
-  unwrapped_positions(particles, now);
-  measure_participants(m.reference, now, row.box_length, criteria.displacement * mean_diameter, e);
+  measure_participants(m.reference.position, frame.position, row.box_length, criteria.displacement * mean_diameter, e);
   m.active = false;
   ++m.events;
-  for (int a = 0; a < 3; ++a) m.reference[a] = std::move(now[a]);  // this row is elastic again
+  m.reference = frame;  // this row is elastic again
   remember_elastic_row(m, row);
-  return e;
+  return {.ended = e};
 }
 
 }  // namespace jamdem

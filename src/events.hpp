@@ -14,24 +14,28 @@
 // last elastic row; "after" (pressure, C*) is the row of lowest pressure
 // within the event, the relaxed state before the compression reloads it
 // (at the end of the decay the compression has already raised p again).
-// The time resolution is the series' (output.every_phi).
+// The time resolution is the series' (output.every_phi). An event still in
+// progress at the end of the compression is catalogued there, truncated.
 #include <optional>
 #include <vector>
 
-#include "kernels/particles.hpp"
 #include "src/event_record.hpp"
 #include "src/observables.hpp"
 #include "src/profile.hpp"
 
 namespace jamdem {
 
-// Unwrapped reduced positions of all particles, id order.
-void unwrapped_positions(const Particles& p, std::vector<double> (&out)[3]);
+// What one row changed: an event started at it (its "before" is the last
+// elastic row, memory.reference), or the event in progress ended at it.
+struct Detection {
+  bool started = false;
+  std::optional<Event> ended;
+};
 
-// Feed one row of the series with the particles at that row; returns the
-// event that has just ended, if one has.
-std::optional<Event> detect_event(EventMemory& memory, const EventCriteria& criteria, const Sample& row,
-                                  const Particles& particles, double mean_diameter);
+// Feed one row of the series with the particles at that row. At the
+// `last_row` of the compression an event in progress ends, truncated.
+Detection detect_event(EventMemory& memory, const EventCriteria& criteria, const Sample& row, const Frame& frame,
+                       double mean_diameter, bool last_row = false);
 
 // Participants of the displacement between two unwrapped snapshots at box
 // side L, and their extent (used by detect_event, tested on its own).

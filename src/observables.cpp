@@ -29,10 +29,11 @@ Sample observe(const Profile& profile, const Engine& engine, SeriesMemory& memor
   std::int64_t ends = 0;
   // Sums in id order: the same bits whatever the particles' memory order.
   const std::vector<std::uint32_t> index = p.index_of_id();
+  const Velocities& v = engine.velocities();
   for (std::uint32_t i : index) {
     for (int k = 0; k < 6; ++k) w[k] += c.virial[k][i];
     ep += c.energy[i];
-    ek += engine.kinetic_energy()[i];
+    ek += 0.5 * (v.x[i] * v.x[i] + v.y[i] * v.y[i] + v.z[i] * v.z[i]) / p.inv_mass[i];
     mass += 1 / p.inv_mass[i];
     overlap_sum += c.overlap_sum[i];
     overlap_max = std::max(overlap_max, c.overlap_max[i]);

@@ -54,6 +54,9 @@ const Key kKeys[] = {
      "participants moved (non-affinely) more than this over the event, in <d>"},
     {"output.checkpoint_every_s", Kind::Real, "600.0", "checkpoint at least this often (wall s); 0: never by time"},
     {"output.checkpoint_every_steps", Kind::Integer, "0", "checkpoint every this many steps; 0: never by steps"},
+    {"snapshots.every_phi", Kind::Real, "0.005",
+     "particle snapshot (HDF5 + XDMF) at the start and every this change of phi; 0: none"},
+    {"snapshots.events", Kind::Boolean, "true", "snapshots at the last elastic row before and at the end of every event"},
 };
 
 const Key* find_key(const std::string& path) {
@@ -67,6 +70,16 @@ std::string known_keys_of(const std::string& section) {
   for (const Key& k : kKeys) {
     const std::string p = k.path;
     if (p.substr(0, p.find('.')) == section) out += (out.empty() ? "" : ", ") + p;
+  }
+  return out;
+}
+
+// "[scene], [contact], ...": every section, in the order of the key table.
+std::string known_sections() {
+  std::string out;
+  for (const Key& k : kKeys) {
+    const std::string section = std::string(k.path).substr(0, std::string(k.path).find('.'));
+    if (out.find("[" + section + "]") == std::string::npos) out += (out.empty() ? "[" : ", [") + section + "]";
   }
   return out;
 }
@@ -110,7 +123,7 @@ void check_keys(const toml::table& t, const std::string& source) {
     const std::string name(section.str());
     if (known_keys_of(name).empty())
       throw ProfileError(source + ": unknown section [" + name +
-                         "]; the sections are [scene], [contact], [protocol], [numerics], [output]");
+                         "]; the sections are " + known_sections());
     if (!node.is_table())
       throw ProfileError(source + ": '" + name + "' must be a section [" + name + "], not a value");
     for (const auto& [key, value] : *node.as_table()) {
@@ -306,6 +319,11 @@ Profile parse_profile(const std::string& text, const std::string& source,
   check.require(ev.fall >= 1, "events.fall", "must be at least 1");
   check.require(ev.rise > ev.fall, "events.rise", "must exceed events.fall");
   check.require(ev.displacement > 0, "events.displacement", "must be positive");
+
+  SnapshotSchedule& sn = p.snapshots;
+  sn.every_phi = number(t, "snapshots.every_phi");
+  check.require(sn.every_phi >= 0, "snapshots.every_phi", "must be zero (none) or positive");
+  sn.events = t.at_path("snapshots.events").value<bool>().value();
 
   std::ostringstream resolved;
   resolved << toml::toml_formatter(t) << "\n";

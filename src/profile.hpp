@@ -60,12 +60,19 @@ struct EventCriteria {
   double displacement = 0.1;  // in units of <d>
 };
 
+// When snapshots are taken (src/snapshots.hpp).
+struct SnapshotSchedule {
+  double every_phi = 0;  // 0: none by phi
+  bool events = true;    // before and after every event
+};
+
 struct Profile {
   Scene scene;
   Protocol protocol;
   Numerics numerics;
   EventCriteria events;
   Output output;
+  SnapshotSchedule snapshots;
   std::string source;    // where it came from (path or "<text>")
   std::string resolved;  // the complete profile, defaults filled in, as TOML
 

@@ -10,6 +10,7 @@
 #include <system_error>
 
 #include "src/checkpoint.hpp"
+#include "src/snapshots.hpp"
 
 namespace jamdem {
 
@@ -39,6 +40,7 @@ RunDirectory::RunDirectory(const fs::path& path, Mode mode) : path_(path) {
     lock();
     for (const char* name : kOwnFiles) fs::remove(path / name, ec);
     for (const fs::path& c : list_checkpoints(path)) fs::remove(c, ec);
+    SnapshotWriter::remove_all(path);
   } else {
     if (!exists && !fs::create_directories(path, ec))
       throw RunDirectoryError("cannot create run directory '" + path.string() + "': " + ec.message() +

@@ -1,7 +1,7 @@
 #pragma once
 // A run directory: RUN/profile.toml (the resolved profile), RUN/log.txt (the
-// progress log), RUN/series.h5, RUN/checkpoint-*.h5, RUN/status.toml and
-// RUN/lock. Opening one takes the lock (one writer per directory) and never
+// progress log), RUN/series.h5, RUN/checkpoint-*.h5, RUN/snapshots/ with
+// RUN/snapshots.xdmf, RUN/status.toml and RUN/lock. Opening one takes the lock (one writer per directory) and never
 // touches what is on disk until every check has passed.
 #include <filesystem>
 #include <fstream>

@@ -60,6 +60,9 @@ const ColumnSpec<Event> kEvents[] = {
     JAMDEM_COLUMN(Event, participant_fraction, 1, false),
     JAMDEM_COLUMN(Event, radius_of_gyration, 1, false),
     JAMDEM_COLUMN(Event, center, 3, false),
+    JAMDEM_COLUMN(Event, snapshot_before, 1, true),
+    JAMDEM_COLUMN(Event, snapshot_after, 1, true),
+    JAMDEM_COLUMN(Event, truncated, 1, true),
 };
 #undef JAMDEM_COLUMN
 

@@ -7,6 +7,7 @@
 #include "kernels/particles.hpp"
 #include "src/event_record.hpp"
 #include "src/random.hpp"
+#include "src/snapshots.hpp"
 
 namespace jamdem {
 
@@ -35,6 +36,7 @@ struct State {
   Random rng;
   SeriesMemory series;
   EventMemory events;
+  SnapshotMemory snapshots;
 
   // L(t) = L_phase exp(edot_v / 3 (t - t_phase)), evaluated from the step
   // count rather than multiplied up step by step, so it carries no

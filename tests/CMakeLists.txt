@@ -15,6 +15,7 @@ add_executable(jamdem_tests
   test_resume.cpp
   test_disk_faults.cpp
   test_events.cpp
+  test_snapshots.cpp
   test_analysis.cpp
   test_thread_tuner.cpp)
 target_link_libraries(jamdem_tests PRIVATE jamdem_core GTest::gtest_main)
@@ -34,3 +35,9 @@ target_compile_definitions(jamdem_cli_tests PRIVATE JAMDEM_BINARY="$<TARGET_FILE
                                                     JAMDEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(jamdem_cli_tests jamdem)
 gtest_discover_tests(jamdem_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES ${test_environment})
+
+# What a user opens: the snapshots' XDMF index for ParaView, and every figure
+# of tools/plot.py (Debian's Python with h5py and matplotlib, from tools/setup).
+add_test(NAME outputs.XdmfAndFigures
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_outputs.py $<TARGET_FILE:jamdem> ${CMAKE_SOURCE_DIR})
+set_tests_properties(outputs.XdmfAndFigures PROPERTIES ${test_environment})

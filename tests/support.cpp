@@ -81,13 +81,13 @@ Reference brute_force_forces(const State& st, const ContactLaw& law, double L, d
   return ref;
 }
 
-std::map<std::string, std::vector<char>> read_series(const std::filesystem::path& file) {
+std::map<std::string, std::vector<char>> read_datasets(const std::filesystem::path& file, const std::string& group) {
   h5::quiet();
   h5::Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
   hbool_t clear = true;  // a file left marked open by a killed writer
   H5Pset(fapl, "clear_status_flags", &clear);
   h5::Handle f(h5::check(H5Fopen(file.c_str(), H5F_ACC_RDONLY, fapl), "open " + file.string()), H5Fclose);
-  h5::Handle g(h5::check(H5Gopen2(f, "series", H5P_DEFAULT), "open /series"), H5Gclose);
+  h5::Handle g(h5::check(H5Gopen2(f, group.c_str(), H5P_DEFAULT), "open /" + group), H5Gclose);
   std::map<std::string, std::vector<char>> out;
   hsize_t count = 0;
   H5Gget_num_objs(g, &count);
@@ -104,13 +104,13 @@ std::map<std::string, std::vector<char>> read_series(const std::filesystem::path
   return out;
 }
 
-void expect_identical_series(const std::map<std::string, std::vector<char>>& a,
+void expect_identical_datasets(const std::map<std::string, std::vector<char>>& a,
                              const std::map<std::string, std::vector<char>>& b, const std::string& what) {
   ASSERT_EQ(a.size(), b.size());
   for (const auto& [name, bytes] : a) {
-    ASSERT_EQ(b.at(name).size(), bytes.size()) << "/series/" << name << " has another length " << what;
-    EXPECT_EQ(std::memcmp(b.at(name).data(), bytes.data(), bytes.size()), 0)
-        << "/series/" << name << " differs " << what;
+    ASSERT_TRUE(b.count(name)) << name << " is missing " << what;
+    ASSERT_EQ(b.at(name).size(), bytes.size()) << name << " has another length " << what;
+    EXPECT_EQ(std::memcmp(b.at(name).data(), bytes.data(), bytes.size()), 0) << name << " differs " << what;
   }
 }
 

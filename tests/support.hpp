@@ -30,11 +30,13 @@ struct Reference {
 };
 Reference brute_force_forces(const State& st, const ContactLaw& law, double L, double dt);
 
-// Every dataset under /series of a series file, as raw bytes.
-std::map<std::string, std::vector<char>> read_series(const std::filesystem::path& file);
+// Every dataset in a group of an HDF5 file (by default /series of a
+// series.h5), as raw bytes.
+std::map<std::string, std::vector<char>> read_datasets(const std::filesystem::path& file,
+                                                       const std::string& group = "series");
 
-// Expect two series to hold the same rows, bit for bit.
-void expect_identical_series(const std::map<std::string, std::vector<char>>& a,
+// Expect two groups of datasets to hold the same values, bit for bit.
+void expect_identical_datasets(const std::map<std::string, std::vector<char>>& a,
                              const std::map<std::string, std::vector<char>>& b, const std::string& what);
 
 }  // namespace jamdem::test

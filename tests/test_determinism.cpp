@@ -37,12 +37,12 @@ class Determinism : public ::testing::Test {
   void TearDown() override { fs::remove_all(base); }
   std::map<std::string, std::vector<char>> run(const std::string& name, const std::vector<std::string>& set) {
     run_campaign(parse_profile(kShortCampaign, "<determinism test>", set), base / name, false);
-    return read_series(base / name / "series.h5");
+    return read_datasets(base / name / "series.h5");
   }
   static void expect_identical(const std::map<std::string, std::vector<char>>& a,
                                const std::map<std::string, std::vector<char>>& b, const std::string& what) {
     ASSERT_GE(a.at("step").size() / 8, 40u);
-    expect_identical_series(a, b, what);
+    expect_identical_datasets(a, b, what);
   }
 };
 

@@ -85,7 +85,7 @@ TEST_F(DiskFaults, FullDiskIsReportedAndARunResumesIdenticallyAfterMakingRoom) {
   const Result resumed = jamdem("resume " + (disk / "run").string());
   ASSERT_EQ(resumed.status, 0) << resumed.output;
   ASSERT_EQ(jamdem("run " + profile.string() + " --out " + (dir / "reference").string()).status, 0);
-  expect_identical_series(read_series(dir / "reference" / "series.h5"), read_series(disk / "run" / "series.h5"),
+  expect_identical_datasets(read_datasets(dir / "reference" / "series.h5"), read_datasets(disk / "run" / "series.h5"),
                           "after a full disk and a resume");
 }
 
@@ -98,7 +98,7 @@ TEST_F(DiskFaults, ReadOnlyRunDirectoryIsAClearErrorAndTouchesNothing) {
   fs::create_directories(ro);
   ASSERT_EQ(mount(disk.c_str(), ro.c_str(), nullptr, MS_BIND, nullptr), 0) << std::strerror(errno);
   ASSERT_EQ(mount(nullptr, ro.c_str(), nullptr, MS_REMOUNT | MS_BIND | MS_RDONLY, nullptr), 0) << std::strerror(errno);
-  const auto before = read_series(disk / "run" / "series.h5");
+  const auto before = read_datasets(disk / "run" / "series.h5");
   const Result resumed = jamdem("resume " + (ro / "run").string());
   const Result fresh = jamdem("run " + profile.string() + " --out " + (ro / "new").string());
   const Result overwrite = jamdem("run " + profile.string() + " --overwrite --out " + (ro / "run").string());
@@ -107,7 +107,7 @@ TEST_F(DiskFaults, ReadOnlyRunDirectoryIsAClearErrorAndTouchesNothing) {
     EXPECT_NE(r->status, 0) << r->output;
     EXPECT_NE(r->output.find("writable"), std::string::npos) << r->output;
   }
-  expect_identical_series(before, read_series(disk / "run" / "series.h5"), "after the refused writes");
+  expect_identical_datasets(before, read_datasets(disk / "run" / "series.h5"), "after the refused writes");
   expect_intact(disk / "run");
 }
 

@@ -34,13 +34,16 @@ struct Synthetic {
   }
 };
 
+// Every event of `rows` rows, the last of them the end of the compression.
 std::vector<Event> detect_all(const Synthetic& synthetic, int rows) {
   const Profile profile = reduced_profile();
   State st = hand_built({1.0, 1.0}, {0.1, 0.1, 0.1, 0.6, 0.6, 0.6}, 10.0, 1.0);
+  const Frame frame = frame_of(st.particles, nullptr);
   EventMemory memory;
   std::vector<Event> events;
   for (int k = 0; k < rows; ++k)
-    if (auto e = detect_event(memory, profile.events, synthetic.row(k), st.particles, 1.0)) events.push_back(*e);
+    if (auto e = detect_event(memory, profile.events, synthetic.row(k), frame, 1.0, k == rows - 1).ended)
+      events.push_back(*e);
   return events;
 }
 
@@ -75,6 +78,18 @@ TEST(Events, OverlappingBurstsMergeIntoOneEvent) {
   ASSERT_EQ(e.size(), 1u);
   EXPECT_EQ(e[0].start_step, 49000);
   EXPECT_EQ(e[0].end_step, 73000);  // 58 + 2 ln(1e4/9)
+}
+
+TEST(Events, OneInProgressAtTheEndIsCataloguedTruncated) {
+  Synthetic s;
+  s.bursts = {{50, 1e4, 2.0}, {190, 1e4, 20.0}};
+  const std::vector<Event> e = detect_all(s, 200);
+  ASSERT_EQ(e.size(), 2u);
+  EXPECT_EQ(e[0].truncated, 0);
+  EXPECT_EQ(e[1].truncated, 1);
+  EXPECT_EQ(e[1].start_step, 189000);
+  EXPECT_EQ(e[1].end_step, 199000);
+  EXPECT_NEAR(e[1].peak_energy_ratio, 1.0, 1e-9);
 }
 
 TEST(Events, ParticipantsAndExtentOfALocalRearrangement) {

@@ -16,6 +16,7 @@
 
 #include "src/checkpoint.hpp"
 #include "src/profile.hpp"
+#include "src/snapshots.hpp"
 #include "tests/support.hpp"
 
 extern char** environ;
@@ -109,8 +110,18 @@ class Resume : public ::testing::Test {
     return read_checkpoint(list_checkpoints(dir / out).front(), read_file(dir / out / "profile.toml"));
   }
   void expect_same_run(const std::string& a, const std::string& b) {
-    expect_identical_series(read_series(dir / a / "series.h5"), read_series(dir / b / "series.h5"),
-                            "between " + a + " and " + b);
+    const std::string between = "between " + a + " and " + b;
+    expect_identical_datasets(read_datasets(dir / a / "series.h5"), read_datasets(dir / b / "series.h5"), between);
+    expect_identical_datasets(read_datasets(dir / a / "series.h5", "events"),
+                              read_datasets(dir / b / "series.h5", "events"), between);
+    // The same snapshots, and an XDMF file that lists exactly them.
+    std::int64_t snapshots = 0;
+    for (; fs::exists(SnapshotWriter::file_of(dir / a, snapshots)); ++snapshots)
+      expect_identical_datasets(read_datasets(SnapshotWriter::file_of(dir / a, snapshots), "/"),
+                                read_datasets(SnapshotWriter::file_of(dir / b, snapshots), "/"), between);
+    EXPECT_GT(snapshots, 10);
+    EXPECT_FALSE(fs::exists(SnapshotWriter::file_of(dir / b, snapshots))) << between;
+    EXPECT_EQ(read_file(dir / a / "snapshots.xdmf"), read_file(dir / b / "snapshots.xdmf"));
     const State sa = final_state(a), sb = final_state(b);
     EXPECT_EQ(sa.step, sb.step);
     EXPECT_EQ(sa.phase, Phase::Done);

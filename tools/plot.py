@@ -9,10 +9,15 @@ window is known, a zoomed copy: the window is --zoom, or else phi_J-0.01 ..
 phi_J+0.03 around the first phi where K = E_k/E_p drops below 1.
 
 The events of the catalogue (/events, absent from older files) are shaded in
-the pressure and energy-ratio panels, and summarised in events.png.
+the pressure and energy-ratio panels, and summarised in events.png. Where the
+run kept snapshots around its events (RUN/snapshots/), event_field.png (or
+event_field_<run>.png for several runs) shows the non-affine displacement
+field of the largest event, or of --event K: a slab through the event's
+centre and the projection of the whole box.
 """
 import argparse
 import sys
+import tomllib
 from pathlib import Path
 
 import h5py
@@ -21,11 +26,14 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402 (after the backend is chosen)
 import numpy as np  # noqa: E402
+from matplotlib.collections import PatchCollection  # noqa: E402
+from matplotlib.patches import Circle  # noqa: E402
 
 FIELDS = ("phi", "pressure", "energy_ratio", "affine_energy_ratio",
           "coordination", "coordination_nonrattler", "bulk_modulus")
 EVENT_FIELDS = ("phi_start", "phi_end", "pressure_before", "pressure_after",
-                "participant_fraction", "radius_of_gyration")
+                "participant_fraction", "radius_of_gyration", "participants")
+SNAPSHOT_FIELDS = ("snapshot_before", "snapshot_after")
 K0_DEFAULT = 4e-7
 REDUCED = r"\,\langle d\rangle/k_n$"  # suffix of the reduced-unit labels
 
@@ -53,6 +61,15 @@ def read_table(f, name, fields):
     return {k: v[:rows].astype(float) for k, v in data.items()}
 
 
+def displacement_threshold(attrs):
+    """The events' participant threshold in length units, from the resolved profile."""
+    try:
+        profile = tomllib.loads(text_attr(attrs, "profile"))
+        return profile["events"]["displacement"] * profile["scene"]["mean_diameter"]
+    except (tomllib.TOMLDecodeError, KeyError):
+        return None
+
+
 def load_run(run_dir):
     """Read the plotted series, events and the attributes they need from RUN/series.h5."""
     path = Path(run_dir) / "series.h5"
@@ -61,8 +78,13 @@ def load_run(run_dir):
     with open_series(path) as f:
         run = read_table(f, "series", FIELDS)
         attrs = f.attrs
+        events = read_table(f, "events", EVENT_FIELDS)
+        if "events" in f and all(k in f["events"] for k in SNAPSHOT_FIELDS):
+            events.update(read_table(f, "events", SNAPSHOT_FIELDS))
         run.update(rows=len(run["phi"]),
-                   events=read_table(f, "events", EVENT_FIELDS),
+                   events=events,
+                   dir=Path(run_dir),
+                   displacement_threshold=displacement_threshold(attrs),
                    k_n=float(attrs["stiffness"]),
                    d=float(attrs["mean_diameter"]),
                    K0=float(attrs.get("K0", K0_DEFAULT)))
@@ -255,12 +277,95 @@ def save_events_figure(path, runs):
     write_figure(fig, path)
 
 
+def read_snapshot(run, index):
+    """The arrays and attributes of snapshot `index` of a run."""
+    path = run["dir"] / "snapshots" / f"snapshot-{int(index):06d}.h5"
+    with h5py.File(path, "r") as f:
+        snap = {k: f[k][()] for k in ("position", "diameter", "nonaffine_displacement")}
+        snap.update({k: f.attrs[k] for k in ("phi", "box_length", "step")})
+    return snap
+
+
+def chosen_event(run, wanted):
+    """Index of the event to draw: `wanted`, else the one with most participants
+    (None where the run kept no snapshots around its events)."""
+    events = run["events"]
+    if event_count(run) == 0 or "snapshot_after" not in events:
+        return None
+    if wanted is not None:
+        if not 0 <= wanted < event_count(run):
+            sys.exit(f"error: --event {wanted}: {run['dir']} has events 0 to {event_count(run) - 1}")
+        k = wanted
+    else:
+        k = int(np.argmax(events["participants"]))
+    return k if events["snapshot_after"][k] >= 0 else None
+
+
+def draw_field(ax, snap, centre, d, threshold, slab):
+    """Non-affine displacement, projected on (x, y), of the particles within slab/2 of
+    the centre in z (all of them for slab None), the box shifted so the centre sits in
+    the middle. Particles coloured by |u|; arrows are the in-plane components."""
+    L = snap["box_length"]
+    x = np.mod(snap["position"] - centre + L / 2, L)
+    u = snap["nonaffine_displacement"]
+    keep = np.ones(len(x), bool) if slab is None else np.abs(x[:, 2] - L / 2) < slab / 2
+    magnitude = np.linalg.norm(u, axis=1) / d
+    vmax = max(magnitude.max(), 1e-12)
+    if slab is None:
+        drawn = ax.scatter(x[keep, 0] / d, x[keep, 1] / d, c=magnitude[keep], s=6, cmap="viridis",
+                           vmin=0, vmax=vmax)
+    else:
+        circles = [Circle((px / d, py / d), r / (2 * d)) for px, py, r in
+                   zip(x[keep, 0], x[keep, 1], snap["diameter"][keep])]
+        drawn = ax.add_collection(PatchCollection(circles, cmap="viridis", alpha=0.8))
+        drawn.set_array(magnitude[keep])
+        drawn.set_clim(0, vmax)
+        ax.set_xlim(0, L / d)
+        ax.set_ylim(0, L / d)
+    # Arrows: the largest is two mean diameters long; the key states the scale.
+    scale = 2 / vmax
+    moved = keep & (magnitude > threshold / d)
+    ax.quiver(x[moved, 0] / d, x[moved, 1] / d, u[moved, 0] / d, u[moved, 1] / d, angles="xy",
+              scale_units="xy", scale=1 / scale, width=0.003, color="crimson")
+    ax.set_aspect("equal")
+    ax.set_xlabel(r"$x / \langle d\rangle$ (centred on the event)")
+    ax.set_ylabel(r"$y / \langle d\rangle$")
+    plt.colorbar(drawn, ax=ax, label=r"$|u_\mathrm{na}| / \langle d\rangle$")
+    ax.plot([], [], ls="none", label=f"arrows: {scale:.3g} x |u| (in-plane), |u| > {threshold / d:.2g} <d>")
+
+
+def save_field_figure(path, run, k):
+    """event_field.png: the displacement field of event k, from its snapshots."""
+    events = run["events"]
+    snap = read_snapshot(run, events["snapshot_after"][k])
+    d = run["d"]
+    threshold = run["displacement_threshold"] or 0.1 * d
+    L = snap["box_length"]
+    moved = np.linalg.norm(snap["nonaffine_displacement"], axis=1) > threshold
+    # The participants' centre by circular means, as the engine's catalogue has it.
+    angles = 2 * np.pi * snap["position"][moved if moved.any() else slice(None)] / L
+    centre = np.mod(np.arctan2(np.sin(angles).mean(0), np.cos(angles).mean(0)) * L / (2 * np.pi), L)
+    fig, axes = plt.subplots(1, 2, figsize=(13, 6))
+    draw_field(axes[0], snap, centre, d, threshold, slab=2 * d)
+    axes[0].set_title(rf"slab $|z - z_c| < \langle d\rangle$", fontsize="medium")
+    draw_field(axes[1], snap, centre, d, threshold, slab=None)
+    axes[1].set_title("projection of the whole box", fontsize="medium")
+    fig.suptitle(f"{run['label']}: event {k}, phi {events['phi_start'][k]:.5f} -> {events['phi_end'][k]:.5f}, "
+                 f"{int(events['participants'][k])} particles "
+                 f"({100 * events['participant_fraction'][k]:.1f}%) moved more than {threshold / d:.2g} <d>")
+    for ax in axes:
+        decorate(ax)
+    write_figure(fig, path)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("runs", nargs="+", metavar="RUN", help="run directory with series.h5")
     parser.add_argument("--out", help="output directory (default RUN/plots for one run, else ./plots)")
     parser.add_argument("--zoom", nargs=2, type=float, metavar=("PHI_MIN", "PHI_MAX"),
                         help="phi window of the zoomed views (default: around the first K < 1)")
+    parser.add_argument("--event", type=int, metavar="K",
+                        help="event whose displacement field to draw (default: the largest)")
     args = parser.parse_args()
 
     runs = []
@@ -297,6 +402,11 @@ def main():
         save_events_figure(out / "events.png", runs)
     else:
         print("note: no events in any run, no events.png")
+    for run in runs:
+        k = chosen_event(run, args.event)
+        if k is not None:
+            name = "event_field.png" if len(runs) == 1 else f"event_field_{run['dir'].resolve().name}.png"
+            save_field_figure(out / name, run, k)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,107 @@
+#!/usr/bin/python3
+"""End-to-end check of what a user opens: run a short campaign with events
+(tests/eventful.toml), then
+
+  - RUN/snapshots.xdmf parses as XML, is a temporal collection whose times
+    increase, and every DataItem names an HDF5 file and dataset that exist,
+    with the stated dimensions and precision (what ParaView needs to load it);
+  - a copy with one wrong dimension, or a missing dataset, is rejected (so the
+    check can fail);
+  - tools/plot.py draws every figure, the event displacement field included.
+
+    tests/check_outputs.py JAMDEM_BINARY SOURCE_DIR
+"""
+import subprocess
+import sys
+import tempfile
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import h5py
+
+def xdmf_problems(xdmf):
+    """Everything wrong with an XDMF file of snapshots, as messages (empty: fine)."""
+    problems = []
+    root = ET.parse(xdmf).getroot()
+    collection = root.find("Domain/Grid")
+    if collection is None or collection.get("CollectionType") != "Temporal":
+        return [f"{xdmf}: no temporal collection under Domain"]
+    grids = collection.findall("Grid")
+    if not grids:
+        problems.append(f"{xdmf}: no snapshot grids")
+    times = []
+    for grid in grids:
+        name = grid.get("Name")
+        times.append(float(grid.find("Time").get("Value")))
+        topology = grid.find("Topology")
+        n = int(topology.get("NumberOfElements"))
+        if topology.get("TopologyType") != "Polyvertex":
+            problems.append(f"{name}: topology {topology.get('TopologyType')}, not Polyvertex")
+        items = grid.findall("Geometry/DataItem") + grid.findall("Attribute/DataItem")
+        if len(items) != 4:
+            problems.append(f"{name}: {len(items)} data items, expected geometry and 3 attributes")
+        for item in items:
+            dims = tuple(int(k) for k in item.get("Dimensions").split())
+            if dims[0] != n:
+                problems.append(f"{name}: {item.text} has {dims[0]} rows for {n} points")
+            file, _, dataset = item.text.strip().partition(":")
+            path = xdmf.parent / file
+            if not path.is_file():
+                problems.append(f"{name}: {path} does not exist")
+                continue
+            with h5py.File(path, "r") as f:
+                if dataset not in f:
+                    problems.append(f"{name}: {file} has no dataset {dataset}")
+                    continue
+                data = f[dataset]
+                if data.shape != dims:
+                    problems.append(f"{name}: {item.text} has shape {data.shape}, the XDMF says {dims}")
+                if data.dtype.itemsize != int(item.get("Precision")) or data.dtype.kind != "f":
+                    problems.append(f"{name}: {item.text} is {data.dtype}, the XDMF says Float {item.get('Precision')}")
+    if times != sorted(times) or len(set(times)) != len(times):
+        problems.append(f"{xdmf}: snapshot times do not increase: {times}")
+    return problems
+
+
+def expect(condition, message):
+    if not condition:
+        sys.exit(f"FAILED: {message}")
+
+
+def main():
+    binary, source = sys.argv[1], Path(sys.argv[2])
+    with tempfile.TemporaryDirectory(prefix="jamdem-outputs-") as tmp:
+        tmp = Path(tmp)
+        run = tmp / "run"
+        subprocess.run([binary, "run", str(source / "tests" / "eventful.toml"), "--out", str(run)], check=True,
+                       stderr=subprocess.DEVNULL)
+        xdmf = run / "snapshots.xdmf"
+        problems = xdmf_problems(xdmf)
+        expect(not problems, "\n".join(problems))
+        grids = len(ET.parse(xdmf).getroot().findall("Domain/Grid/Grid"))
+        expect(grids == len(list((run / "snapshots").glob("snapshot-*.h5"))), "the XDMF lists every snapshot")
+        with h5py.File(run / "series.h5", "r") as f:
+            expect(len(f["events/start_step"]) >= 1, "the campaign has an event (else choose a slower rate)")
+        print(f"{xdmf}: {grids} snapshots, all datasets present with the stated shapes")
+
+        # The check rejects a broken index.
+        text = xdmf.read_text()
+        for broken, sign in ((text.replace('Dimensions="300 3"', 'Dimensions="301 3"', 1), "301"),
+                             (text.replace(":/diameter<", ":/radius<", 1), "no dataset /radius")):
+            bad = run / "broken.xdmf"  # beside the original, so that its relative paths hold
+            bad.write_text(broken)
+            found = xdmf_problems(bad)
+            expect(found and all(sign in f for f in found), f"the check finds the damage '{sign}': {found}")
+
+        plots = tmp / "plots"
+        subprocess.run(["/usr/bin/python3", str(source / "tools" / "plot.py"), str(run), "--out", str(plots)],
+                       check=True, stdout=subprocess.DEVNULL)
+        for name in ("overview", "overview_zoom", "pressure", "energy_ratio", "coordination", "bulk_modulus",
+                     "events", "event_field"):
+            png = plots / f"{name}.png"
+            expect(png.is_file() and png.stat().st_size > 10000, f"tools/plot.py drew {png.name}")
+        print(f"tools/plot.py drew {len(list(plots.glob('*.png')))} figures")
+
+
+if __name__ == "__main__":
+    main()
