@@ -82,11 +82,12 @@ std::string analyze_run(const fs::path& run) {
                             "open " + file_path.string()),
                   H5Fclose);
   const auto phi = read_column(file, "series/phi"), p = read_column(file, "series/pressure"),
-             K = read_column(file, "series/energy_ratio"), C = read_column(file, "series/coordination_nonrattler");
+             K = read_column(file, "series/energy_ratio"), C = read_column(file, "series/coordination_nonrattler"),
+             Ka = read_column(file, "series/affine_energy_ratio"), B = read_column(file, "series/bulk_modulus");
   const auto ev_from = read_column(file, "events/phi_start"), ev_to = read_column(file, "events/phi_end"),
              ev_fraction = read_column(file, "events/participant_fraction"),
-             ev_rg = read_column(file, "events/radius_of_gyration");
-  const std::size_t rows = std::min({phi.size(), p.size(), K.size(), C.size()});
+             ev_rg = read_column(file, "events/radius_of_gyration"), ev_truncated = read_column(file, "events/truncated");
+  const std::size_t rows = std::min({phi.size(), p.size(), K.size(), C.size(), Ka.size(), B.size()});
   const std::size_t events = std::min({ev_from.size(), ev_to.size(), ev_fraction.size(), ev_rg.size()});
 
   toml::table summary{{"run", run.string()}, {"rows", static_cast<std::int64_t>(rows)},
@@ -111,7 +112,10 @@ std::string analyze_run(const fs::path& run) {
   };
   toml::array lines;
   std::vector<StateLine> fits;
-  std::map<int, std::vector<double>> K_by_decade;
+  struct Decade {
+    std::vector<double> K, K_over_Ka, B;
+  };
+  std::map<int, Decade> by_decade;
   std::vector<double> sphi, sp;
   auto close_stretch = [&] {
     if (sphi.size() >= 5) fits.push_back(fit_state_line(sphi, sp));
@@ -126,7 +130,10 @@ std::string analyze_run(const fs::path& run) {
     }
     sphi.push_back(phi[i]);
     sp.push_back(p[i]);
-    K_by_decade[static_cast<int>(std::floor(std::log10(phi[i] - phi_J)))].push_back(K[i]);
+    Decade& d = by_decade[static_cast<int>(std::floor(std::log10(phi[i] - phi_J)))];
+    d.K.push_back(K[i]);
+    d.K_over_Ka.push_back(K[i] / Ka[i]);
+    if (std::isfinite(B[i])) d.B.push_back(B[i]);
   }
   close_stretch();
   const double to_reduced = read_attribute(file, "mean_diameter") / read_attribute(file, "stiffness");
@@ -140,9 +147,12 @@ std::string analyze_run(const fs::path& run) {
     summary.insert("phi_J_shifts", shifts);
   }
   toml::array baseline;
-  for (const auto& [decade, values] : K_by_decade)
-    baseline.push_back(toml::table{{"phi_minus_phi_J_decade", decade}, {"median_K", median(values)},
-                                   {"rows", static_cast<std::int64_t>(values.size())}});
+  for (const auto& [decade, d] : by_decade) {
+    toml::table t{{"phi_minus_phi_J_decade", decade}, {"median_K", median(d.K)},
+                  {"median_K_over_K_a", median(d.K_over_Ka)}, {"rows", static_cast<std::int64_t>(d.K.size())}};
+    if (!d.B.empty()) t.insert("median_B_reduced", median(d.B) * to_reduced);
+    baseline.push_back(t);
+  }
   summary.insert("K_baseline", baseline);
   if (events > 0) {
     std::vector<double> f(ev_fraction.begin(), ev_fraction.begin() + static_cast<std::ptrdiff_t>(events));
@@ -156,7 +166,9 @@ std::string analyze_run(const fs::path& run) {
                                {"radius_of_gyration_median_over_d",
                                 median({ev_rg.begin(), ev_rg.begin() + static_cast<std::ptrdiff_t>(events)}) /
                                     read_attribute(file, "mean_diameter")},
-                               {"mean_phi_interval", events > 1 ? intervals / static_cast<double>(events - 1) : 0.0}});
+                               {"mean_phi_interval", events > 1 ? intervals / static_cast<double>(events - 1) : 0.0},
+                               {"truncated", static_cast<std::int64_t>(std::count(
+                                                 ev_truncated.begin(), ev_truncated.end(), 1.0))}});
   }
   std::ostringstream text;
   text << "# jamdem analyze: definitions in src/analysis.hpp\n" << summary << "\n";

@@ -7,8 +7,11 @@
 // p = p0 (phi - phi_J) is fitted by least squares over each elastic stretch
 // after jamming (the rows between catalogued events, at least 5 of them), so
 // each event's shift of phi_J is the difference of the stretches' fits
-// around it. The K baseline is the median K of elastic rows per decade of
-// phi - phi_J. p0 is given in the profile's units and reduced (p0 <d>/k_n).
+// around it. The K baseline is the median K (and K/K_a) of elastic rows per
+// decade of phi - phi_J, with the median bulk modulus B there (reduced,
+// B <d>/k_n; B is defined only while K < K0). p0 is given in the profile's
+// units and reduced (p0 <d>/k_n). Events still running when the compression
+// ended are counted as `truncated`.
 #include <filesystem>
 #include <string>
 #include <vector>

@@ -48,6 +48,12 @@ TEST(Analysis, ShortRealRun) {
   ASSERT_GE(lines.size(), 1u);
   EXPECT_GT(lines[0].as_table()->at("p0").value<double>().value(), 0);  // pressure rises above jamming
   EXPECT_GE(summary["rows"].value<std::int64_t>().value(), 400);  // every 2e-4 over 0.08
+  // K follows the affine K_a: its ratio is finite and far above 1 at this rate.
+  const toml::array& baseline = *summary["K_baseline"].as_array();
+  ASSERT_GE(baseline.size(), 2u);
+  const double ratio = baseline.back().as_table()->at("median_K_over_K_a").value<double>().value();
+  EXPECT_GT(ratio, 1);
+  EXPECT_TRUE(std::isfinite(ratio));
   fs::remove_all(out);
 }
 
