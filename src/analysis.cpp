@@ -102,6 +102,12 @@ std::string analyze_run(const fs::path& run) {
       jamming.insert("coordination_nonrattler_at_phi", phi[i]);
       break;
     }
+  // Where C* first reaches the isostatic 6 (linear interpolation between rows).
+  for (std::size_t i = 1; i < rows && std::isfinite(phi_J); ++i)
+    if (phi[i] >= phi_J && C[i] >= 6 && std::isfinite(C[i - 1]) && C[i - 1] < 6) {
+      jamming.insert("phi_isostatic", phi[i - 1] + (6 - C[i - 1]) / (C[i] - C[i - 1]) * (phi[i] - phi[i - 1]));
+      break;
+    }
   summary.insert("jamming", jamming);
 
   // Elastic stretches after jamming: the rows outside every event.

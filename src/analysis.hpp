@@ -3,7 +3,8 @@
 // jamming and plasticity, printed and written to RUN/summary.toml.
 //
 // Definitions. First jamming phi_J: where K = E_k/E_p first falls through 1
-// (log-linear interpolation between rows), with C* there. The state line
+// (log-linear interpolation between rows), with C* there, and phi_isostatic,
+// where C* (without rattlers) first reaches 6 after it. The state line
 // p = p0 (phi - phi_J) is fitted by least squares over each elastic stretch
 // after jamming (the rows between catalogued events, at least 5 of them), so
 // each event's shift of phi_J is the difference of the stretches' fits

@@ -44,6 +44,10 @@ TEST(Analysis, ShortRealRun) {
   const double phi_J = summary["jamming"]["phi_J"].value<double>().value();
   EXPECT_GT(phi_J, 0.62);  // polydisperse w = 2 spheres jam well above random close packing of monodisperse
   EXPECT_LT(phi_J, 0.70);
+  // C* reaches the isostatic 6 only above the first K < 1, at this fast rate.
+  const double phi_6 = summary["jamming"]["phi_isostatic"].value<double>().value_or(NAN);
+  EXPECT_GT(phi_6, phi_J);
+  EXPECT_LT(phi_6, 0.70);
   const toml::array& lines = *summary["state_line"].as_array();
   ASSERT_GE(lines.size(), 1u);
   EXPECT_GT(lines[0].as_table()->at("p0").value<double>().value(), 0);  // pressure rises above jamming
