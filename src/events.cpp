@@ -54,7 +54,11 @@ void remember_elastic_row(EventMemory& m, const Sample& row) {
 
 Detection detect_event(EventMemory& m, const EventCriteria& criteria, const Sample& row, const Frame& frame,
                        double mean_diameter, bool last_row) {
-  constexpr double kBaselineWeight = 0.1;  // running mean over about ten rows
+  // The baseline follows the quiet level between events: it falls to a
+  // lower K/K_a within about ten rows but rises only over about a hundred,
+  // so the slowly decaying tails of events (and many small ones in a large
+  // system) do not lift it and hide the next event.
+  constexpr double kFallWeight = 0.1, kRiseWeight = 0.01;
   const double log_ratio = std::log(row.energy_ratio / row.affine_energy_ratio);
   if (!m.jammed) {
     if (!(row.energy_ratio < 1)) return {};
@@ -70,7 +74,8 @@ Detection detect_event(EventMemory& m, const EventCriteria& criteria, const Samp
       return {.started = true, .ended = std::nullopt};
     }
     if (std::isfinite(log_ratio)) {
-      m.log_baseline += (m.baseline_rows ? kBaselineWeight : 1.0) * (log_ratio - m.log_baseline);
+      const double weight = !m.baseline_rows ? 1.0 : log_ratio < m.log_baseline ? kFallWeight : kRiseWeight;
+      m.log_baseline += weight * (log_ratio - m.log_baseline);
       ++m.baseline_rows;
     }
     remember_elastic_row(m, row);

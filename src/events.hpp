@@ -4,7 +4,10 @@
 // Criteria. The elastic baseline of K = E_k/E_p scales with the affine
 // K_a (both go as the rate squared), so the detector follows the ratio
 // K/K_a: its baseline is a running mean of log(K/K_a) over elastic rows
-// after jamming (the first row with K < 1). An event starts at the first row
+// after jamming (the first row with K < 1) that follows the quiet level: it
+// falls towards a lower value within about ten rows and rises towards a
+// higher one over about a hundred, so the decaying tails of events do not
+// lift it. An event starts at the first row
 // where K/K_a exceeds the baseline by the factor `rise` (default 100: two
 // orders of magnitude), and ends at the first later row where it is back
 // within the factor `fall` (default 10). A renewed rise before the fall

@@ -80,6 +80,17 @@ TEST(Events, OverlappingBurstsMergeIntoOneEvent) {
   EXPECT_EQ(e[0].end_step, 73000);  // 58 + 2 ln(1e4/9)
 }
 
+TEST(Events, FrequentEventsDoNotLiftTheBaselineWithTheirTails) {
+  // Bursts every 20 rows whose tails are still decaying when the next one
+  // comes (as in N = 3375 at rate XS): a plain running mean would climb on
+  // the tails and miss the later bursts.
+  Synthetic s;
+  for (int row = 50; row < 200; row += 20) s.bursts.push_back({row, 300.0, 4.0});
+  const std::vector<Event> e = detect_all(s, 220);
+  ASSERT_EQ(e.size(), s.bursts.size());
+  for (std::size_t k = 0; k < e.size(); ++k) EXPECT_EQ(e[k].start_step, 1000 * (s.bursts[k].row - 1));
+}
+
 TEST(Events, OneInProgressAtTheEndIsCataloguedTruncated) {
   Synthetic s;
   s.bursts = {{50, 1e4, 2.0}, {190, 1e4, 20.0}};

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <algorithm>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -130,8 +131,15 @@ TEST_F(Snapshots, BracketEveryEventAndFollowThePhiSchedule) {
       moved += std::hypot(u[i], u[i + 1], u[i + 2]) > threshold;
     EXPECT_EQ(moved, participants[k]) << "event " << k;
   }
-  // Phi snapshots: the start, then the first row past each 0.01.
-  std::vector<double> phi_levels;
+  // Phi snapshots: the start, then the first row past each 0.01; a level
+  // that falls within an event is taken by the event's "after" snapshot.
+  const auto bounds = read_datasets(series, "events");
+  auto event_phi = [&](const char* name, std::size_t k) {
+    double v;
+    std::memcpy(&v, bounds.at(name).data() + 8 * k, 8);
+    return v;
+  };
+  std::vector<double> snapshot_phi;
   std::int64_t previous = -1, count = 0;
   for (; fs::exists(SnapshotWriter::file_of(dir / "run", count)); ++count) {
     const fs::path f = SnapshotWriter::file_of(dir / "run", count);
@@ -139,13 +147,17 @@ TEST_F(Snapshots, BracketEveryEventAndFollowThePhiSchedule) {
     EXPECT_GT(step, previous);
     EXPECT_EQ(attribute<std::int64_t>(f, "previous_step", H5T_NATIVE_INT64), count ? previous : step);
     previous = step;
-    if (attribute<std::int64_t>(f, "event", H5T_NATIVE_INT64) < 0)
-      phi_levels.push_back(attribute<double>(f, "phi", H5T_NATIVE_DOUBLE));
+    snapshot_phi.push_back(attribute<double>(f, "phi", H5T_NATIVE_DOUBLE));
   }
-  ASSERT_EQ(phi_levels.size(), 6u);  // 0.645, 0.655, ..., 0.695
-  for (std::size_t k = 0; k < phi_levels.size(); ++k) {
-    EXPECT_GE(phi_levels[k], 0.645 + 0.01 * static_cast<double>(k) - 1e-12);
-    EXPECT_LT(phi_levels[k], 0.645 + 0.01 * static_cast<double>(k) + 2e-4);
+  for (double level = 0.645; level < 0.70; level += 0.01) {
+    bool in_event = false;
+    for (std::size_t k = 0; k < before.size(); ++k)
+      in_event |= event_phi("phi_start", k) < level && level <= event_phi("phi_end", k);
+    if (in_event) continue;
+    EXPECT_EQ(std::count_if(snapshot_phi.begin(), snapshot_phi.end(),
+                            [&](double phi) { return phi >= level - 1e-12 && phi < level + 2e-4; }),
+              1)
+        << "phi level " << level;
   }
   EXPECT_EQ(count_of(read_text(dir / "run" / "snapshots.xdmf"), "<Time Value="), static_cast<std::size_t>(count));
 }
