@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <numeric>
 
 #include "src/durable.hpp"
 #include "src/h5.hpp"
@@ -95,6 +96,14 @@ std::int64_t SnapshotWriter::write(SnapshotMemory& m, const SnapshotRow& row, co
                   return L * (f.position[a][i] - std::floor(f.position[a][i]));
                 }), n, 3);
     write_table(file, "diameter", diameter, n, 1);
+    std::vector<std::int32_t> id(n);
+    std::iota(id.begin(), id.end(), 0);
+    const hsize_t count = n;
+    h5::Handle space(h5::check(H5Screate_simple(1, &count, nullptr), "dataspace"), H5Sclose);
+    h5::Handle ids(h5::check(H5Dcreate2(file, "id", H5T_NATIVE_INT32, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+                             "create id"),
+                   H5Dclose);
+    h5::check(H5Dwrite(ids, H5T_NATIVE_INT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, id.data()), "write id");
     write_table(file, "nonaffine_velocity", rows_of(f.velocity, [&](int a, std::size_t i) { return f.velocity[a][i]; }),
                 n, 3);
     write_table(file, "nonaffine_displacement", rows_of(f.position, [&](int a, std::size_t i) {
@@ -124,8 +133,9 @@ std::int64_t SnapshotWriter::write(SnapshotMemory& m, const SnapshotRow& row, co
   return index;
 }
 
-// XDMF 2: a temporal collection of point sets (one Polyvertex cell per
-// particle), every array read from the snapshot's HDF5 file.
+// XDMF 2: a temporal collection of point sets, one vertex cell per particle
+// (the connectivity is the id dataset: without it ParaView's reader makes
+// points but no cells), every array read from the snapshot's HDF5 file.
 void SnapshotWriter::write_xdmf() const {
   const fs::path final_path = run_ / kXdmf, tmp = run_ / (std::string(kXdmf) + ".tmp");
   {
@@ -134,15 +144,16 @@ void SnapshotWriter::write_xdmf() const {
          "  <Grid Name=\"snapshots\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
     for (const Entry& e : entries_) {
       const std::string file = "snapshots/" + name_of(e.index), n = std::to_string(e.particles);
-      auto item = [&](const std::string& dims, const char* dataset) {
-        return "<DataItem Dimensions=\"" + dims + "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" + file +
-               ":/" + dataset + "</DataItem>";
+      auto item = [&](const std::string& dims, const char* dataset, const char* type = "Float\" Precision=\"8") {
+        return "<DataItem Dimensions=\"" + dims + "\" NumberType=\"" + type + "\" Format=\"HDF\">" + file + ":/" +
+               dataset + "</DataItem>";
       };
       char time[64];
       std::snprintf(time, sizeof time, "%.17g", e.time);
       x << "   <Grid Name=\"" << name_of(e.index).substr(0, 15) << "\" GridType=\"Uniform\">\n"
         << "    <Time Value=\"" << time << "\"/>\n"
-        << "    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n << "\" NodesPerElement=\"1\"/>\n"
+        << "    <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n << "\" NodesPerElement=\"1\">"
+        << item(n, "id", "Int\" Precision=\"4") << "</Topology>\n"
         << "    <Geometry GeometryType=\"XYZ\">" << item(n + " 3", "position") << "</Geometry>\n"
         << "    <Attribute Name=\"diameter\" AttributeType=\"Scalar\" Center=\"Node\">" << item(n, "diameter")
         << "</Attribute>\n";

@@ -6,6 +6,8 @@
 //
 // A snapshot holds, in id order and the profile's units:
 //   position                (N x 3)  in [0, L)
+//   id                      (N)      0 .. N-1 (the particles' ids; the
+//                                    XDMF file's vertex connectivity)
 //   diameter                (N)
 //   nonaffine_velocity      (N x 3)  v(t) in the co-deforming frame
 //   nonaffine_displacement  (N x 3)  since the previous snapshot, SPEC

@@ -37,9 +37,10 @@ def xdmf_problems(xdmf):
         n = int(topology.get("NumberOfElements"))
         if topology.get("TopologyType") != "Polyvertex":
             problems.append(f"{name}: topology {topology.get('TopologyType')}, not Polyvertex")
-        items = grid.findall("Geometry/DataItem") + grid.findall("Attribute/DataItem")
-        if len(items) != 4:
-            problems.append(f"{name}: {len(items)} data items, expected geometry and 3 attributes")
+        items = (grid.findall("Topology/DataItem") + grid.findall("Geometry/DataItem")
+                 + grid.findall("Attribute/DataItem"))
+        if len(items) != 5:
+            problems.append(f"{name}: {len(items)} data items, expected connectivity, geometry and 3 attributes")
         for item in items:
             dims = tuple(int(k) for k in item.get("Dimensions").split())
             if dims[0] != n:
@@ -56,8 +57,10 @@ def xdmf_problems(xdmf):
                 data = f[dataset]
                 if data.shape != dims:
                     problems.append(f"{name}: {item.text} has shape {data.shape}, the XDMF says {dims}")
-                if data.dtype.itemsize != int(item.get("Precision")) or data.dtype.kind != "f":
-                    problems.append(f"{name}: {item.text} is {data.dtype}, the XDMF says Float {item.get('Precision')}")
+                kind = {"Float": "f", "Int": "i"}[item.get("NumberType")]
+                if data.dtype.itemsize != int(item.get("Precision")) or data.dtype.kind != kind:
+                    problems.append(f"{name}: {item.text} is {data.dtype}, "
+                                    f"the XDMF says {item.get('NumberType')} {item.get('Precision')}")
     if times != sorted(times) or len(set(times)) != len(times):
         problems.append(f"{xdmf}: snapshot times do not increase: {times}")
     return problems
