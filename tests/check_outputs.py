@@ -7,10 +7,14 @@
     with the stated dimensions and precision (what ParaView needs to load it);
   - a copy with one wrong dimension, or a missing dataset, is rejected (so the
     check can fail);
+  - where ParaView's pvpython is installed (Debian: paraview, python3-paraview),
+    ParaView itself reads every time step as N points and N vertex cells with
+    the three arrays;
   - tools/plot.py draws every figure, the event displacement field included.
 
     tests/check_outputs.py JAMDEM_BINARY SOURCE_DIR
 """
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -66,6 +70,36 @@ def xdmf_problems(xdmf):
     return problems
 
 
+# Run by pvpython: read the XDMF file, print one line per time step.
+PARAVIEW_READ = """
+import sys
+from paraview.simple import OpenDataFile, UpdatePipeline, servermanager
+reader = OpenDataFile(sys.argv[1])
+for t in reader.TimestepValues:
+    UpdatePipeline(time=t, proxy=reader)
+    data = servermanager.Fetch(reader)
+    data = data.GetBlock(0) if data.IsA("vtkMultiBlockDataSet") else data
+    arrays = sorted(data.GetPointData().GetArrayName(k) for k in range(data.GetPointData().GetNumberOfArrays()))
+    print("step", data.GetNumberOfPoints(), data.GetNumberOfCells(), ",".join(arrays))
+"""
+
+
+def paraview_problems(xdmf, particles, grids):
+    """What ParaView's own XDMF reader makes of the file (None without pvpython)."""
+    pvpython = shutil.which("pvpython")
+    if pvpython is None:
+        return None
+    script = xdmf.parent / "read.py"
+    script.write_text(PARAVIEW_READ)
+    out = subprocess.run([pvpython, "--force-offscreen-rendering", str(script), str(xdmf)],
+                         capture_output=True, text=True, timeout=300).stdout
+    steps = [line.split()[1:] for line in out.splitlines() if line.startswith("step ")]
+    want = [str(particles), str(particles), "diameter,nonaffine_displacement,nonaffine_velocity"]
+    problems = [f"ParaView read {len(steps)} time steps of {grids}"] if len(steps) != grids else []
+    problems += [f"ParaView read {s}, expected {want}" for s in steps if s != want]
+    return problems
+
+
 def expect(condition, message):
     if not condition:
         sys.exit(f"FAILED: {message}")
@@ -86,6 +120,12 @@ def main():
         with h5py.File(run / "series.h5", "r") as f:
             expect(len(f["events/start_step"]) >= 1, "the campaign has an event (else choose a slower rate)")
         print(f"{xdmf}: {grids} snapshots, all datasets present with the stated shapes")
+        found = paraview_problems(xdmf, 300, grids)
+        if found is None:
+            print("pvpython not found: the check with ParaView's own reader is skipped")
+        else:
+            expect(not found, "\n".join(found))
+            print(f"ParaView reads all {grids} time steps as 300 points and 300 vertex cells")
 
         # The check rejects a broken index.
         text = xdmf.read_text()
