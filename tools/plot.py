@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Plot jamdem runs: pressure, energy ratio, coordination and bulk modulus against phi.
 
-    tools/plot.py RUN [RUN ...] [--out DIR] [--zoom PHI_MIN PHI_MAX]
+    tools/plot.py RUN [RUN ...] [--out DIR] [--zoom PHI_MIN PHI_MAX] [--event K] [--dpi DPI]
 
 Each RUN is a directory holding the engine's series.h5 (possibly still being
 written in SWMR mode). Every figure shows the full phi range and, when a zoom
@@ -190,7 +190,7 @@ def decorate(ax):
 
 def write_figure(fig, path):
     fig.tight_layout()
-    fig.savefig(path, dpi=150)
+    fig.savefig(path)  # at --dpi (matplotlib's savefig.dpi)
     plt.close(fig)
     print(path)
 
@@ -366,7 +366,9 @@ def main():
                         help="phi window of the zoomed views (default: around the first K < 1)")
     parser.add_argument("--event", type=int, metavar="K",
                         help="event whose displacement field to draw (default: the largest)")
+    parser.add_argument("--dpi", type=int, default=150, help="resolution of the PNGs (default 150)")
     args = parser.parse_args()
+    matplotlib.rcParams["savefig.dpi"] = args.dpi
 
     runs = []
     for run_dir in args.runs:
