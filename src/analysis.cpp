@@ -110,28 +110,34 @@ std::string analyze_run(const fs::path& run) {
     }
   summary.insert("jamming", jamming);
 
-  // Elastic stretches after jamming: the rows outside every event.
-  auto in_event = [&](double x) {
+  // Elastic stretches after jamming: the rows outside every event, each
+  // between two events (or jamming, or the end of the run).
+  auto event_of = [&](double x) -> std::int64_t {  // the event x lies within, or -1
     for (std::size_t e = 0; e < events; ++e)
-      if (x > ev_from[e] && x < ev_to[e]) return true;
-    return false;
+      if (x > ev_from[e] && x < ev_to[e]) return static_cast<std::int64_t>(e);
+    return -1;
   };
-  toml::array lines;
-  std::vector<StateLine> fits;
+  struct Stretch {
+    StateLine line;
+    std::int64_t after_event, before_event;  // -1: jamming, the end of the run
+  };
+  std::vector<Stretch> fits;
   struct Decade {
     std::vector<double> K, K_over_Ka, B;
   };
   std::map<int, Decade> by_decade;
   std::vector<double> sphi, sp;
-  auto close_stretch = [&] {
-    if (sphi.size() >= 5) fits.push_back(fit_state_line(sphi, sp));
+  std::int64_t after_event = -1;
+  auto close_stretch = [&](std::int64_t ended_by) {
+    if (sphi.size() >= 5) fits.push_back({fit_state_line(sphi, sp), after_event, ended_by});
     sphi.clear();
     sp.clear();
+    after_event = ended_by;
   };
   for (std::size_t i = 0; i < rows; ++i) {
     if (!(phi[i] > phi_J)) continue;
-    if (in_event(phi[i])) {
-      close_stretch();
+    if (const std::int64_t e = event_of(phi[i]); e >= 0) {
+      close_stretch(e);
       continue;
     }
     sphi.push_back(phi[i]);
@@ -141,17 +147,24 @@ std::string analyze_run(const fs::path& run) {
     d.K_over_Ka.push_back(K[i] / Ka[i]);
     if (std::isfinite(B[i])) d.B.push_back(B[i]);
   }
-  close_stretch();
+  close_stretch(-1);
   const double to_reduced = read_attribute(file, "mean_diameter") / read_attribute(file, "stiffness");
-  for (const StateLine& f : fits)
-    lines.push_back(toml::table{{"phi_from", f.phi_from}, {"phi_to", f.phi_to}, {"rows", f.rows},
-                                {"p0", f.p0}, {"p0_reduced", f.p0 * to_reduced}, {"phi_J", f.phi_J}});
+  toml::array lines;
+  for (const Stretch& f : fits)
+    lines.push_back(toml::table{{"phi_from", f.line.phi_from}, {"phi_to", f.line.phi_to}, {"rows", f.line.rows},
+                                {"p0", f.line.p0}, {"p0_reduced", f.line.p0 * to_reduced}, {"phi_J", f.line.phi_J},
+                                {"after_event", f.after_event}, {"before_event", f.before_event}});
   summary.insert("state_line", lines);
-  if (fits.size() > 1) {
-    toml::array shifts;
-    for (std::size_t k = 1; k < fits.size(); ++k) shifts.push_back(fits[k].phi_J - fits[k - 1].phi_J);
-    summary.insert("phi_J_shifts", shifts);
-  }
+  // Each event's shift of phi_J: the fits of the stretches just before and
+  // just after it (absent where either has fewer than 5 rows).
+  toml::array shifts;
+  for (std::size_t k = 1; k < fits.size(); ++k)
+    if (fits[k].after_event >= 0 && fits[k - 1].before_event == fits[k].after_event)
+      shifts.push_back(toml::table{{"event", fits[k].after_event},
+                                   {"phi_J_before", fits[k - 1].line.phi_J},
+                                   {"phi_J_after", fits[k].line.phi_J},
+                                   {"shift", fits[k].line.phi_J - fits[k - 1].line.phi_J}});
+  summary.insert("event_phi_J", shifts);
   toml::array baseline;
   for (const auto& [decade, d] : by_decade) {
     toml::table t{{"phi_minus_phi_J_decade", decade}, {"median_K", median(d.K)},

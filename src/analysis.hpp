@@ -7,8 +7,9 @@
 // where C* (without rattlers) first reaches 6 after it. The state line
 // p = p0 (phi - phi_J) is fitted by least squares over each elastic stretch
 // after jamming (the rows between catalogued events, at least 5 of them), so
-// each event's shift of phi_J is the difference of the stretches' fits
-// around it. The K baseline is the median K (and K/K_a) of elastic rows per
+// each event's shift of phi_J is the difference of the fits of the stretches
+// just before and just after it ([[event_phi_J]], by event index in /events;
+// an event with a stretch of fewer than 5 rows on either side has none). The K baseline is the median K (and K/K_a) of elastic rows per
 // decade of phi - phi_J, with the median bulk modulus B there (reduced,
 // B <d>/k_n; B is defined only while K < K0). p0 is given in the profile's
 // units and reduced (p0 <d>/k_n). Events still running when the compression

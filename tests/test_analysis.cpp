@@ -7,6 +7,7 @@
 
 #include "src/analysis.hpp"
 #include "src/campaign.hpp"
+#include "src/series_writer.hpp"
 
 namespace jamdem::test {
 namespace {
@@ -30,6 +31,43 @@ TEST(Analysis, FirstJammingInterpolatesLogK) {
   const std::vector<double> K = {INFINITY, 100, 10, 0.1, 5};  // falls through 1 halfway (in log) between 0.62 and 0.63
   EXPECT_NEAR(first_jamming(phi, K), 0.625, 1e-12);
   EXPECT_TRUE(std::isnan(first_jamming(phi, std::vector<double>(5, 3.0))));
+}
+
+TEST(Analysis, EachEventsShiftOfTheJammingDensity) {
+  // A synthetic series: jammed from the first row, p on the line through
+  // phi_J = 0.64 up to an event at 0.66-0.662, on the line through 0.645
+  // after it; a second event near the end leaves a stretch too short to fit.
+  const fs::path dir = fs::temp_directory_path() / ("jamdem-analysis-shift-" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  {
+    SeriesAttributes a;
+    a.numbers = {{"mean_diameter", 1.0}, {"stiffness", 1.0}};
+    SeriesWriter series((dir / "series.h5").string(), a);
+    for (int k = 0; k <= 400; ++k) {
+      Sample s;
+      s.phi = 0.64 + 1e-4 * k;
+      s.energy_ratio = k == 0 ? 2.0 : 1e-6;  // K falls through 1 at once
+      s.affine_energy_ratio = 1e-7;
+      s.bulk_modulus = NAN;
+      s.coordination_nonrattler = 6.5;
+      s.pressure = 0.5 * (s.phi - (s.phi < 0.661 ? 0.64 : 0.645));
+      series.append(s);
+    }
+    Event first, second;
+    first.phi_start = 0.66, first.phi_end = 0.662;
+    second.phi_start = 0.6795, second.phi_end = 0.6799;
+    series.append(first);
+    series.append(second);
+  }
+  analyze_run(dir);
+  const toml::table summary = toml::parse_file((dir / "summary.toml").string());
+  const toml::array& shifts = *summary["event_phi_J"].as_array();
+  ASSERT_EQ(shifts.size(), 1u);  // the second event has 2 rows after it
+  const toml::table& e = *shifts[0].as_table();
+  EXPECT_EQ(e.at("event").value<std::int64_t>(), 0);
+  EXPECT_NEAR(e.at("phi_J_before").value<double>().value(), 0.64, 1e-9);
+  EXPECT_NEAR(e.at("shift").value<double>().value(), 0.005, 1e-9);
+  fs::remove_all(dir);
 }
 
 TEST(Analysis, ShortRealRun) {
