@@ -22,14 +22,15 @@ std::string name_of(std::int64_t index) {
   return name;
 }
 
-// A double dataset of n rows of `width` values (width 1: a 1-D dataset).
-void write_table(hid_t file, const char* name, const std::vector<double>& data, hsize_t n, hsize_t width) {
+// A dataset of n rows of `width` values (width 1: a 1-D dataset) of HDF5 type `type`.
+template <class T>
+void write_table(hid_t file, const char* name, hid_t type, const std::vector<T>& data, hsize_t n, hsize_t width) {
   const hsize_t dims[2] = {n, width};
   h5::Handle space(h5::check(H5Screate_simple(width == 1 ? 1 : 2, dims, nullptr), "dataspace"), H5Sclose);
-  h5::Handle ds(h5::check(H5Dcreate2(file, name, H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+  h5::Handle ds(h5::check(H5Dcreate2(file, name, type, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
                           std::string("create ") + name),
                 H5Dclose);
-  h5::check(H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()), std::string("write ") + name);
+  h5::check(H5Dwrite(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data.data()), std::string("write ") + name);
 }
 
 // n x 3 rows of value(axis, particle) for the n particles of `c`.
@@ -39,21 +40,6 @@ std::vector<double> rows_of(const std::vector<double> (&c)[3], auto value) {
   for (std::size_t i = 0; i < n; ++i)
     for (int a = 0; a < 3; ++a) out[3 * i + a] = value(a, i);
   return out;
-}
-
-double read_time(const fs::path& file) {
-  h5::Handle f(h5::check(H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "open " + file.string()), H5Fclose);
-  h5::Handle a(h5::check(H5Aopen(f, "time", H5P_DEFAULT), "attribute time of " + file.string()), H5Aclose);
-  double t = 0;
-  h5::check(H5Aread(a, H5T_NATIVE_DOUBLE, &t), "read time of " + file.string());
-  return t;
-}
-
-std::int64_t read_particles(const fs::path& file) {
-  h5::Handle f(h5::check(H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "open " + file.string()), H5Fclose);
-  h5::Handle ds(h5::check(H5Dopen2(f, "diameter", H5P_DEFAULT), "diameter of " + file.string()), H5Dclose);
-  h5::Handle space(h5::check(H5Dget_space(ds), "dataspace"), H5Sclose);
-  return H5Sget_simple_extent_npoints(space);
 }
 
 }  // namespace
@@ -73,7 +59,14 @@ SnapshotWriter::SnapshotWriter(const fs::path& run, std::int64_t count) : run_(r
   for (std::int64_t k = count; fs::exists(file_of(run, k), ec); ++k) fs::remove(file_of(run, k), ec);
   for (std::int64_t k = 0; k < count; ++k) {
     const fs::path f = file_of(run, k);
-    if (fs::exists(f, ec)) entries_.push_back({k, read_particles(f), read_time(f)});
+    if (!fs::exists(f, ec)) continue;
+    h5::Handle file(h5::check(H5Fopen(f.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "open " + f.string()), H5Fclose);
+    h5::Handle time(h5::check(H5Aopen(file, "time", H5P_DEFAULT), "attribute time of " + f.string()), H5Aclose);
+    h5::Handle diameter(h5::check(H5Dopen2(file, "diameter", H5P_DEFAULT), "diameter of " + f.string()), H5Dclose);
+    h5::Handle space(h5::check(H5Dget_space(diameter), "dataspace"), H5Sclose);
+    Entry e{k, H5Sget_simple_extent_npoints(space), 0.0};
+    h5::check(H5Aread(time, H5T_NATIVE_DOUBLE, &e.time), "read time of " + f.string());
+    entries_.push_back(e);
   }
   if (count > 0) write_xdmf();
 }
@@ -92,21 +85,16 @@ std::int64_t SnapshotWriter::write(SnapshotMemory& m, const SnapshotRow& row, co
     fs::create_directories(dir);
     h5::Handle file(h5::check(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), "create " + tmp.string()),
                     H5Fclose);
-    write_table(file, "position", rows_of(f.position, [&](int a, std::size_t i) {
+    write_table(file, "position", H5T_NATIVE_DOUBLE, rows_of(f.position, [&](int a, std::size_t i) {
                   return L * (f.position[a][i] - std::floor(f.position[a][i]));
                 }), n, 3);
-    write_table(file, "diameter", diameter, n, 1);
+    write_table(file, "diameter", H5T_NATIVE_DOUBLE, diameter, n, 1);
     std::vector<std::int32_t> id(n);
     std::iota(id.begin(), id.end(), 0);
-    const hsize_t count = n;
-    h5::Handle space(h5::check(H5Screate_simple(1, &count, nullptr), "dataspace"), H5Sclose);
-    h5::Handle ids(h5::check(H5Dcreate2(file, "id", H5T_NATIVE_INT32, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
-                             "create id"),
-                   H5Dclose);
-    h5::check(H5Dwrite(ids, H5T_NATIVE_INT32, H5S_ALL, H5S_ALL, H5P_DEFAULT, id.data()), "write id");
-    write_table(file, "nonaffine_velocity", rows_of(f.velocity, [&](int a, std::size_t i) { return f.velocity[a][i]; }),
+    write_table(file, "id", H5T_NATIVE_INT32, id, n, 1);
+    write_table(file, "nonaffine_velocity", H5T_NATIVE_DOUBLE, rows_of(f.velocity, [&](int a, std::size_t i) { return f.velocity[a][i]; }),
                 n, 3);
-    write_table(file, "nonaffine_displacement", rows_of(f.position, [&](int a, std::size_t i) {
+    write_table(file, "nonaffine_displacement", H5T_NATIVE_DOUBLE, rows_of(f.position, [&](int a, std::size_t i) {
                   return L * (f.position[a][i] - m.reference[a][i]);
                 }), n, 3);
     h5::write_attribute(file, "index", index);
