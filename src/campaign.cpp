@@ -9,6 +9,7 @@
 #include <cstdio>
 
 #include "revision.hpp"
+#include "src/analysis.hpp"
 #include "src/checkpoint.hpp"
 #include "src/engine.hpp"
 #include "src/events.hpp"
@@ -327,6 +328,20 @@ void log_start(RunDirectory& run, const Profile& profile, const State& st, const
                  profile.protocol.rate, omp_get_max_threads()));
 }
 
+// A finished campaign writes its RUN/summary.toml (what `jamdem analyze`
+// writes), once series.h5 is closed. A failure there is logged, not fatal:
+// the run itself is complete.
+CampaignResult summarize(RunDirectory& run, const CampaignResult& r) {
+  if (r.stopped_by) return r;
+  try {
+    analyze_run(run.path());
+    run.log("summary: " + (run.path() / "summary.toml").string() + " (as `jamdem analyze` writes it)");
+  } catch (const std::exception& e) {
+    run.log(std::string("summary: not written (") + e.what() + "); run `jamdem analyze " + run.path().string() + "`");
+  }
+  return r;
+}
+
 }  // namespace
 
 CampaignResult run_campaign(const Profile& profile, const fs::path& out, bool overwrite, const RunOptions& options) {
@@ -334,11 +349,15 @@ CampaignResult run_campaign(const Profile& profile, const fs::path& out, bool ov
   run.write_profile(profile.resolved);
   State st = prepare(profile);
   log_start(run, profile, st, "new run");
-  SeriesWriter series((out / "series.h5").string(), attributes(profile, st));
-  Driver driver(profile, run, st, series, options);
-  driver.enter(Phase::Mix);
-  driver.checkpoint();  // so that a run killed at once can still be resumed
-  return driver.run();
+  CampaignResult r;
+  {
+    SeriesWriter series((out / "series.h5").string(), attributes(profile, st));
+    Driver driver(profile, run, st, series, options);
+    driver.enter(Phase::Mix);
+    driver.checkpoint();  // so that a run killed at once can still be resumed
+    r = driver.run();
+  }
+  return summarize(run, r);
 }
 
 CampaignResult time_compression(const Profile& profile, State st, const fs::path& out, std::int64_t steps) {
@@ -379,9 +398,13 @@ CampaignResult resume_campaign(const fs::path& out, const RunOptions& options) {
   if (on_disk.rows > st.series.rows)
     run.log(format("resume: cutting series.h5 back from %lld to %lld rows", static_cast<long long>(on_disk.rows),
                    static_cast<long long>(st.series.rows)));
-  SeriesWriter series(series_path, st.series.rows, st.events.events);
-  Driver driver(profile, run, st, series, options);
-  return driver.run();
+  CampaignResult r;
+  {
+    SeriesWriter series(series_path, st.series.rows, st.events.events);
+    Driver driver(profile, run, st, series, options);
+    r = driver.run();
+  }
+  return summarize(run, r);
 }
 
 }  // namespace jamdem

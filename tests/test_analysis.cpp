@@ -77,6 +77,8 @@ TEST(Analysis, ShortRealRun) {
                              "[output]\nevery_phi = 2e-4\nprogress_every_s = 1000.0\n",
                              "<analysis test>"),
                out, false);
+  ASSERT_TRUE(fs::exists(out / "summary.toml"));  // a finished campaign writes its summary
+  fs::remove(out / "summary.toml");
   analyze_run(out);
   const toml::table summary = toml::parse_file((out / "summary.toml").string());
   const double phi_J = summary["jamming"]["phi_J"].value<double>().value();
