@@ -81,8 +81,10 @@ struct Setup {
   Profile profile;
   State st;
   Engine engine;
+  PackedParticles packed;  // for the kernels called on their own
   explicit Setup(std::int64_t n) : profile(bench_profile(n)), st(jammed(n)), engine(profile, st) {
     engine.run(1, false);
+    packed.pack(st.particles);
   }
 };
 
@@ -127,7 +129,7 @@ void BM_ContactForces(benchmark::State& state) {
   const int threads = static_cast<int>(state.range(1));
   for (auto _ : state) {
 #pragma omp parallel num_threads(threads)
-    compute_contact_forces(s.st.particles, s.engine.neighbours(), s.engine.law(), L, s.engine.dt());
+    compute_contact_forces(s.packed, s.st.particles, s.engine.neighbours(), s.engine.law(), L, s.engine.dt());
   }
   per_particle(state, s.st.particles.size());
 }
@@ -138,7 +140,8 @@ void BM_Integrate(benchmark::State& state) {
   const int threads = static_cast<int>(state.range(1));
   for (auto _ : state) {
 #pragma omp parallel num_threads(threads)
-    integrate(s.st.particles, s.engine.neighbours(), L, s.engine.dt(), s.profile.scene.material.background_viscosity);
+    integrate(s.st.particles, s.packed, s.engine.neighbours(), L, s.engine.dt(),
+              s.profile.scene.material.background_viscosity);
   }
   per_particle(state, s.st.particles.size());
 }

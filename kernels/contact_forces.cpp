@@ -3,6 +3,12 @@
 #include <algorithm>
 #include <cmath>
 
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
+
+#include "kernels/pair_contact.hpp"
+
 namespace jamdem {
 
 void ContactMeasurements::resize(std::size_t particles, std::size_t entries) {  // not a team function
@@ -16,31 +22,13 @@ void ContactMeasurements::resize(std::size_t particles, std::size_t entries) {  
 
 namespace {
 
-// One list entry: the pair geometry and the force magnitude over distance.
-struct PairContact {
-  double x, y, z;   // r_ij = x_i - x_j (minimum image)
-  double overlap;   // sigma_ij - r
-  double f_over_r;  // |F| / r, zero when not touching
-  bool touching;
-};
+using P = PackedParticles;
 
-inline PairContact pair_contact(double xi, double yi, double zi, double ui, double vi, double wi,
-                                double ri, double sxj, double syj, double szj, double uj,
-                                double vj, double wj, double dj, double L, double v_scale,
-                                double k, double gamma) {
-  PairContact c;
-  c.x = L * minimum_image(xi - sxj);
-  c.y = L * minimum_image(yi - syj);
-  c.z = L * minimum_image(zi - szj);
-  const double sigma = ri + 0.5 * dj;
-  const double r2 = c.x * c.x + c.y * c.y + c.z * c.z;
-  c.touching = r2 < sigma * sigma && r2 > 0;  // r2 = 0: a padding entry (j = i)
-  const double r = std::sqrt(r2);
-  c.overlap = sigma - r;
-  // normal relative velocity times r: (v_i - v_j) . (x_i - x_j)
-  const double vn_r = v_scale * ((ui - uj) * c.x + (vi - vj) * c.y + (wi - wj) * c.z);
-  c.f_over_r = c.touching ? (k * c.overlap - gamma * vn_r / r) / r : 0.0;
-  return c;
+// pair_contact between the particles of records a (i) and b (j).
+inline PairContact record_contact(const double* a, const double* b, double L, double v_scale, double k, double gamma) {
+  return pair_contact(a[P::kSx], a[P::kSy], a[P::kSz], a[P::kDsx], a[P::kDsy], a[P::kDsz], 0.5 * a[P::kDiameter],
+                      b[P::kSx], b[P::kSy], b[P::kSz], b[P::kDsx], b[P::kDsy], b[P::kDsz], b[P::kDiameter], L,
+                      v_scale, k, gamma);
 }
 
 // Forces run over blocks of kLanes particles with their lists in sliced-ELL
@@ -49,94 +37,200 @@ inline PairContact pair_contact(double xi, double yi, double zi, double ui, doub
 // particle's contacts in list (id) order, so the sum order is fixed by the
 // list alone (no SIMD reduction reorders it): the same bits on any thread
 // count, vector width or output cadence, and the same as a scalar loop.
-template <bool Measure>
-void force_pass(Particles& p, const NeighbourList& list, const ContactLaw& law, double L, double dt,
-                ContactMeasurements* m) {
-  constexpr std::uint32_t W = NeighbourList::kLanes;
-  const std::size_t n = p.size();
-  const double* __restrict sx = p.sx.data();
-  const double* __restrict sy = p.sy.data();
-  const double* __restrict sz = p.sz.data();
-  const double* __restrict dsx = p.dsx.data();
-  const double* __restrict dsy = p.dsy.data();
-  const double* __restrict dsz = p.dsz.data();
-  const double* __restrict diam = p.diameter.data();
-  const double k = law.stiffness, gamma = law.viscosity;
-  const double v_scale = L / dt;  // reduced displacement per step -> velocity
-  const std::size_t blocks = list.block_offset.size() - 1;
+constexpr std::uint32_t W = NeighbourList::kLanes;
 
-#pragma omp for schedule(static)
-  for (std::size_t b = 0; b < blocks; ++b) {
-    alignas(64) double xi[W], yi[W], zi[W], ui[W], vi[W], wi[W], ri[W];
-    alignas(64) double fx[W] = {}, fy[W] = {}, fz[W] = {};
-    const std::uint32_t* lane = list.lane_particle.data() + b * W;
-    for (std::uint32_t l = 0; l < W; ++l) {
-      const std::uint32_t i = lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0];  // spare lanes copy lane 0
-      xi[l] = sx[i], yi[l] = sy[i], zi[l] = sz[i];
-      ui[l] = dsx[i], vi[l] = dsy[i], wi[l] = dsz[i];
-      ri[l] = 0.5 * diam[i];
-    }
-    const std::uint32_t* __restrict js = list.sliced.data();
-    for (std::uint32_t e = list.block_offset[b]; e < list.block_offset[b + 1]; e += W) {
+struct Law {
+  double L, v_scale, k, gamma;
+};
+
+#if defined(__AVX512F__)
+// GCC 12 warns inside its own avx512fintrin.h, whose masked intrinsics start
+// from a deliberately undefined register: not a defect of this code.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+
+// Block b with explicit 512-bit vectors, the 8 lanes in one register: GCC
+// vectorises the portable loop below only at 256 bits, and leaves each row
+// a long dependency chain that the core overlaps little with the next row.
+// Here R rows go at once, statement by statement, so their chains
+// interleave. The operations are pair_contact's, in its order, with no fused
+// multiply-adds (-ffp-contract=off): the forces are the portable kernel's
+// bits (tests/test_forces.cpp).
+
+// Records r[0..7] (8 doubles each) in, their fields out: r[f] lane l = field f of record l.
+inline void transpose8(__m512d r[8]) {
+  __m512d t[8], u[8];
+  for (int i = 0; i < 4; ++i) {
+    t[2 * i] = _mm512_unpacklo_pd(r[2 * i], r[2 * i + 1]);      // a0 b0 a2 b2 a4 b4 a6 b6
+    t[2 * i + 1] = _mm512_unpackhi_pd(r[2 * i], r[2 * i + 1]);  // a1 b1 a3 b3 ...
+  }
+  const __m512i lo = _mm512_set_epi64(13, 12, 5, 4, 9, 8, 1, 0), hi = _mm512_set_epi64(15, 14, 7, 6, 11, 10, 3, 2);
+  for (int i = 0; i < 2; ++i) {
+    u[4 * i + 0] = _mm512_permutex2var_pd(t[4 * i + 0], lo, t[4 * i + 2]);  // a0 b0 c0 d0 a4 b4 c4 d4
+    u[4 * i + 1] = _mm512_permutex2var_pd(t[4 * i + 1], lo, t[4 * i + 3]);
+    u[4 * i + 2] = _mm512_permutex2var_pd(t[4 * i + 0], hi, t[4 * i + 2]);
+    u[4 * i + 3] = _mm512_permutex2var_pd(t[4 * i + 1], hi, t[4 * i + 3]);
+  }
+  const __m512i lo4 = _mm512_set_epi64(11, 10, 9, 8, 3, 2, 1, 0), hi4 = _mm512_set_epi64(15, 14, 13, 12, 7, 6, 5, 4);
+  for (int f = 0; f < 4; ++f) {
+    r[f] = _mm512_permutex2var_pd(u[f], lo4, u[f + 4]);
+    r[f + 4] = _mm512_permutex2var_pd(u[f], hi4, u[f + 4]);
+  }
+}
+
+// The 8 records of index[0..7], transposed into fields.
+inline void load_fields(const P& packed, const std::uint32_t* index, __m512d field[8]) {
+  for (std::uint32_t l = 0; l < W; ++l) field[l] = _mm512_load_pd(packed.of(index[l]));
+  transpose8(field);
+}
+
+struct Lanes {  // a block's own particles, and the law's constants, one lane each
+  __m512d field[8];
+  __m512d half, three_halves, L, v_scale, k, gamma;
+};
+
+// rint in the current rounding mode (as __builtin_rint in minimum_image), then L times the rest
+inline __m512d image(__m512d a, __m512d L) {
+  return _mm512_mul_pd(L, _mm512_sub_pd(a, _mm512_roundscale_pd(a, _MM_FROUND_CUR_DIRECTION)));
+}
+
+// Rows [e, e + R W) of a block into the sums f[0..2].
+template <int R>
+inline void add_rows(const Lanes& i, const P& packed, const std::uint32_t* js, __m512d f[3]) {
+  const __m512d zero = _mm512_setzero_pd();
+  __m512d j[R][8], x[R], y[R], z[R], sigma[R], r2[R], half_r2[R], inv_r[R], f_over_r[R];
+  __mmask8 touching[R];
+  for (int u = 0; u < R; ++u) load_fields(packed, js + u * W, j[u]);
+  for (int u = 0; u < R; ++u) {
+    x[u] = image(_mm512_sub_pd(i.field[P::kSx], j[u][P::kSx]), i.L);
+    y[u] = image(_mm512_sub_pd(i.field[P::kSy], j[u][P::kSy]), i.L);
+    z[u] = image(_mm512_sub_pd(i.field[P::kSz], j[u][P::kSz]), i.L);
+  }
+  for (int u = 0; u < R; ++u) {
+    sigma[u] = _mm512_add_pd(_mm512_mul_pd(i.half, i.field[P::kDiameter]), _mm512_mul_pd(i.half, j[u][P::kDiameter]));
+    r2[u] = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(x[u], x[u]), _mm512_mul_pd(y[u], y[u])), _mm512_mul_pd(z[u], z[u]));
+    touching[u] = _mm512_cmp_pd_mask(r2[u], _mm512_mul_pd(sigma[u], sigma[u]), _CMP_LT_OQ) &
+                  _mm512_cmp_pd_mask(r2[u], zero, _CMP_GT_OQ);
+  }
+  for (int u = 0; u < R; ++u) {  // inverse_sqrt(r2)
+    inv_r[u] = _mm512_castsi512_pd(
+        _mm512_sub_epi64(_mm512_set1_epi64(0x5fe6eb50c7b537a9), _mm512_srli_epi64(_mm512_castpd_si512(r2[u]), 1)));
+    half_r2[u] = _mm512_mul_pd(i.half, r2[u]);
+  }
+  for (int step = 0; step < 4; ++step)
+    for (int u = 0; u < R; ++u)
+      inv_r[u] = _mm512_mul_pd(
+          inv_r[u], _mm512_sub_pd(i.three_halves, _mm512_mul_pd(_mm512_mul_pd(half_r2[u], inv_r[u]), inv_r[u])));
+  for (int u = 0; u < R; ++u) {
+    const __m512d overlap = _mm512_sub_pd(sigma[u], _mm512_mul_pd(r2[u], inv_r[u]));
+    const __m512d du = _mm512_sub_pd(i.field[P::kDsx], j[u][P::kDsx]);
+    const __m512d dv = _mm512_sub_pd(i.field[P::kDsy], j[u][P::kDsy]);
+    const __m512d dw = _mm512_sub_pd(i.field[P::kDsz], j[u][P::kDsz]);
+    const __m512d vn_r = _mm512_mul_pd(
+        i.v_scale, _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(du, x[u]), _mm512_mul_pd(dv, y[u])), _mm512_mul_pd(dw, z[u])));
+    const __m512d damping = _mm512_mul_pd(_mm512_mul_pd(i.gamma, vn_r), inv_r[u]);
+    f_over_r[u] = _mm512_maskz_mul_pd(touching[u], _mm512_sub_pd(_mm512_mul_pd(i.k, overlap), damping), inv_r[u]);
+  }
+  for (int u = 0; u < R; ++u) {  // in row order
+    f[0] = _mm512_add_pd(f[0], _mm512_mul_pd(f_over_r[u], x[u]));
+    f[1] = _mm512_add_pd(f[1], _mm512_mul_pd(f_over_r[u], y[u]));
+    f[2] = _mm512_add_pd(f[2], _mm512_mul_pd(f_over_r[u], z[u]));
+  }
+}
+
+void block_forces(const P& packed, const NeighbourList& list, std::size_t b, const Law& law, Particles& p) {
+  const std::uint32_t* lane = list.lane_particle.data() + b * W;
+  std::uint32_t own[W];  // spare lanes copy lane 0
+  for (std::uint32_t l = 0; l < W; ++l) own[l] = lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0];
+  Lanes i;
+  load_fields(packed, own, i.field);
+  i.half = _mm512_set1_pd(0.5), i.three_halves = _mm512_set1_pd(1.5);
+  i.L = _mm512_set1_pd(law.L), i.v_scale = _mm512_set1_pd(law.v_scale);
+  i.k = _mm512_set1_pd(law.k), i.gamma = _mm512_set1_pd(law.gamma);
+  __m512d f[3] = {_mm512_setzero_pd(), _mm512_setzero_pd(), _mm512_setzero_pd()};
+  const std::uint32_t* js = list.sliced.data();
+  std::uint32_t e = list.block_offset[b];
+  const std::uint32_t end = list.block_offset[b + 1];
+  for (; e + 4 * W <= end; e += 4 * W) add_rows<4>(i, packed, js + e, f);
+  for (; e + 2 * W <= end; e += 2 * W) add_rows<2>(i, packed, js + e, f);
+  if (e < end) add_rows<1>(i, packed, js + e, f);
+  const __m256i lanes = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(lane));
+  const __mmask8 used =
+      _mm256_cmpneq_epu32_mask(lanes, _mm256_set1_epi32(static_cast<int>(NeighbourList::kNoParticle)));
+  _mm512_mask_i32scatter_pd(p.fx.data(), used, lanes, f[0], 8);
+  _mm512_mask_i32scatter_pd(p.fy.data(), used, lanes, f[1], 8);
+  _mm512_mask_i32scatter_pd(p.fz.data(), used, lanes, f[2], 8);
+}
+#pragma GCC diagnostic pop
+#else
+// Block b, portable: GCC vectorises the lane loop (at 256 bits on AVX2).
+void block_forces(const P& packed, const NeighbourList& list, std::size_t b, const Law& law, Particles& p) {
+  alignas(64) double fx[W] = {}, fy[W] = {}, fz[W] = {};
+  const std::uint32_t* lane = list.lane_particle.data() + b * W;
+  const double* own[W];  // spare lanes copy lane 0
+  for (std::uint32_t l = 0; l < W; ++l) own[l] = packed.of(lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0]);
+  const std::uint32_t* __restrict js = list.sliced.data();
+  for (std::uint32_t e = list.block_offset[b]; e < list.block_offset[b + 1]; e += W) {
 #pragma omp simd aligned(fx, fy, fz : 64)
-      for (std::uint32_t l = 0; l < W; ++l) {
-        const std::uint32_t j = js[e + l];
-        const PairContact pc = pair_contact(xi[l], yi[l], zi[l], ui[l], vi[l], wi[l], ri[l], sx[j], sy[j], sz[j],
-                                            dsx[j], dsy[j], dsz[j], diam[j], L, v_scale, k, gamma);
-        fx[l] += pc.f_over_r * pc.x;
-        fy[l] += pc.f_over_r * pc.y;
-        fz[l] += pc.f_over_r * pc.z;
-      }
-    }
-    for (std::uint32_t l = 0; l < W && lane[l] != NeighbourList::kNoParticle; ++l) {
-      p.fx[lane[l]] = fx[l];
-      p.fy[lane[l]] = fy[l];
-      p.fz[lane[l]] = fz[l];
+    for (std::uint32_t l = 0; l < W; ++l) {
+      const PairContact pc = record_contact(own[l], packed.of(js[e + l]), law.L, law.v_scale, law.k, law.gamma);
+      fx[l] += pc.f_over_r * pc.x;
+      fy[l] += pc.f_over_r * pc.y;
+      fz[l] += pc.f_over_r * pc.z;
     }
   }
-  if constexpr (Measure) {
-    const std::uint32_t* __restrict nb = list.neighbour.data();
+  for (std::uint32_t l = 0; l < W && lane[l] != NeighbourList::kNoParticle; ++l) {
+    p.fx[lane[l]] = fx[l];
+    p.fy[lane[l]] = fy[l];
+    p.fz[lane[l]] = fz[l];
+  }
+}
+#endif
+
+// An output step's sums over each particle's contacts, in its list order.
+void measure_contacts(const P& packed, const NeighbourList& list, const Law& law, ContactMeasurements* m) {
+  const std::size_t n = list.offset.size() - 1;
+  const std::uint32_t* __restrict nb = list.neighbour.data();
 #pragma omp for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
-      double w[6] = {0, 0, 0, 0, 0, 0};
-      double energy = 0, overlap_sum = 0, overlap_max = 0;
-      std::uint32_t contacts = 0;
-      for (std::uint32_t e = list.offset[i]; e < list.offset[i + 1]; ++e) {
-        const std::uint32_t j = nb[e];
-        const PairContact pc = pair_contact(sx[i], sy[i], sz[i], dsx[i], dsy[i], dsz[i], 0.5 * diam[i], sx[j], sy[j],
-                                            sz[j], dsx[j], dsy[j], dsz[j], diam[j], L, v_scale, k, gamma);
-        m->in_contact[e] = pc.touching;
-        if (!pc.touching) continue;
-        const double h = 0.5 * pc.f_over_r;
-        w[0] += h * pc.x * pc.x;
-        w[1] += h * pc.y * pc.y;
-        w[2] += h * pc.z * pc.z;
-        w[3] += h * pc.x * pc.y;
-        w[4] += h * pc.x * pc.z;
-        w[5] += h * pc.y * pc.z;
-        energy += 0.25 * k * pc.overlap * pc.overlap;
-        overlap_sum += pc.overlap;
-        overlap_max = std::max(overlap_max, pc.overlap);
-        ++contacts;
-      }
-      for (int c = 0; c < 6; ++c) m->virial[c][i] = w[c];
-      m->energy[i] = energy;
-      m->overlap_sum[i] = overlap_sum;
-      m->overlap_max[i] = overlap_max;
-      m->contacts[i] = contacts;
+  for (std::size_t i = 0; i < n; ++i) {
+    double w[6] = {0, 0, 0, 0, 0, 0};
+    double energy = 0, overlap_sum = 0, overlap_max = 0;
+    std::uint32_t contacts = 0;
+    for (std::uint32_t e = list.offset[i]; e < list.offset[i + 1]; ++e) {
+      const PairContact pc = record_contact(packed.of(i), packed.of(nb[e]), law.L, law.v_scale, law.k, law.gamma);
+      m->in_contact[e] = pc.touching;
+      if (!pc.touching) continue;
+      const double h = 0.5 * pc.f_over_r;
+      w[0] += h * pc.x * pc.x;
+      w[1] += h * pc.y * pc.y;
+      w[2] += h * pc.z * pc.z;
+      w[3] += h * pc.x * pc.y;
+      w[4] += h * pc.x * pc.z;
+      w[5] += h * pc.y * pc.z;
+      energy += 0.25 * law.k * pc.overlap * pc.overlap;
+      overlap_sum += pc.overlap;
+      overlap_max = std::max(overlap_max, pc.overlap);
+      ++contacts;
     }
+    for (int c = 0; c < 6; ++c) m->virial[c][i] = w[c];
+    m->energy[i] = energy;
+    m->overlap_sum[i] = overlap_sum;
+    m->overlap_max[i] = overlap_max;
+    m->contacts[i] = contacts;
   }
 }
 
 }  // namespace
 
-void compute_contact_forces(Particles& p, const NeighbourList& list, const ContactLaw& law,
-                            double L, double dt, ContactMeasurements* measure) {
-  if (measure) {
-    force_pass<true>(p, list, law, L, dt, measure);
-  } else {
-    force_pass<false>(p, list, law, L, dt, nullptr);
-  }
+void compute_contact_forces(const PackedParticles& packed, Particles& p, const NeighbourList& list,
+                            const ContactLaw& law, double L, double dt, ContactMeasurements* measure) {
+  // v_scale: reduced displacement per step -> velocity
+  const Law constants{L, L / dt, law.stiffness, law.viscosity};
+  const std::size_t blocks = list.block_offset.size() - 1;
+#pragma omp for schedule(static)
+  for (std::size_t b = 0; b < blocks; ++b) block_forces(packed, list, b, constants, p);
+  if (measure) measure_contacts(packed, list, constants, measure);
 }
 
 }  // namespace jamdem

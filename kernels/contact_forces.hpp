@@ -39,10 +39,11 @@ struct ContactMeasurements {
   void resize(std::size_t particles, std::size_t entries);
 };
 
-// A team function: call it from every thread of a parallel region (or from
-// serial code, for one thread). `measure`, when given, must be sized to the
-// particles and the list's entries.
-void compute_contact_forces(Particles& p, const NeighbourList& list, const ContactLaw& law,
-                            double L, double dt, ContactMeasurements* measure = nullptr);
+// Forces into p.fx, p.fy, p.fz from `packed`, which must hold p's current
+// state. A team function: call it from every thread of a parallel region (or
+// from serial code, for one thread). `measure`, when given, must be sized to
+// the particles and the list's entries.
+void compute_contact_forces(const PackedParticles& packed, Particles& p, const NeighbourList& list,
+                            const ContactLaw& law, double L, double dt, ContactMeasurements* measure = nullptr);
 
 }  // namespace jamdem

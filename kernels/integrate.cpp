@@ -22,7 +22,8 @@ inline void wrap(double& s, std::int32_t& image) {
 }
 
 template <bool Measure>
-double step(Particles& p, const NeighbourList& list, double L, double dt, double gamma_b, Velocities* v) {
+double step(Particles& p, PackedParticles& packed, const NeighbourList& list, double L, double dt, double gamma_b,
+            Velocities* v) {
   const std::size_t n = p.size();
   const double dt2_over_L = dt * dt / L;
   const double v_scale = L / (2 * dt);
@@ -50,6 +51,9 @@ double step(Particles& p, const NeighbourList& list, double L, double dt, double
     wrap(p.sx[i], p.imx[i]);
     wrap(p.sy[i], p.imy[i]);
     wrap(p.sz[i], p.imz[i]);
+    double* r = packed.of(i);
+    r[PackedParticles::kSx] = p.sx[i], r[PackedParticles::kSy] = p.sy[i], r[PackedParticles::kSz] = p.sz[i];
+    r[PackedParticles::kDsx] = ux, r[PackedParticles::kDsy] = uy, r[PackedParticles::kDsz] = uz;
     const double dx = minimum_image(p.sx[i] - list.sx0[i]);
     const double dy = minimum_image(p.sy[i] - list.sy0[i]);
     const double dz = minimum_image(p.sz[i] - list.sz0[i]);
@@ -62,10 +66,10 @@ double step(Particles& p, const NeighbourList& list, double L, double dt, double
 
 }  // namespace
 
-double integrate(Particles& p, const NeighbourList& list, double L, double dt, double background_viscosity,
-                 Velocities* velocity) {
-  return velocity ? step<true>(p, list, L, dt, background_viscosity, velocity)
-                  : step<false>(p, list, L, dt, background_viscosity, nullptr);
+double integrate(Particles& p, PackedParticles& packed, const NeighbourList& list, double L, double dt,
+                 double background_viscosity, Velocities* velocity) {
+  return velocity ? step<true>(p, packed, list, L, dt, background_viscosity, velocity)
+                  : step<false>(p, packed, list, L, dt, background_viscosity, nullptr);
 }
 
 }  // namespace jamdem

@@ -85,6 +85,32 @@ struct Particles {
   std::vector<AlignedVector<std::int32_t>*> image_arrays() { return {&imx, &imy, &imz}; }
 };
 
+// Each particle's force-pass inputs packed into one 64-byte record: reduced
+// position, diameter, reduced displacement over the last step, one spare.
+// A neighbour then costs one cache line and one load instead of seven
+// scattered loads (bench/README.md, step 9). A copy of Particles' arrays in
+// the same (memory) order: pack() writes all of it, integrate() the moving
+// part after each step.
+struct PackedParticles {
+  enum Field { kSx, kSy, kSz, kDiameter, kDsx, kDsy, kDsz, kFields = 8 };
+  AlignedVector<double> record;  // particle i: [kFields i, kFields (i + 1))
+
+  // Copy all of p. A team function; it ends with the team in step.
+  void pack(const Particles& p) {
+    const std::size_t n = p.size();
+#pragma omp single
+    record.resize(kFields * n);
+#pragma omp for schedule(static)
+    for (std::size_t i = 0; i < n; ++i) {
+      double* r = of(i);
+      r[kSx] = p.sx[i], r[kSy] = p.sy[i], r[kSz] = p.sz[i], r[kDiameter] = p.diameter[i];
+      r[kDsx] = p.dsx[i], r[kDsy] = p.dsy[i], r[kDsz] = p.dsz[i], r[kFields - 1] = 0;
+    }
+  }
+  const double* of(std::size_t i) const { return record.data() + kFields * i; }
+  double* of(std::size_t i) { return record.data() + kFields * i; }
+};
+
 // Minimum-image reduced separation: a in [-1/2, 1/2].
 inline double minimum_image(double a) { return a - __builtin_rint(a); }
 

@@ -1,11 +1,15 @@
 // Contact forces and contact sets against the O(N^2) reference, at random
 // moments of a fast compression, across the periodic boundary and after the
-// Morton reorders of neighbour rebuilds; and the rebuild rule checked at
-// every step while the box shrinks.
+// Morton reorders of neighbour rebuilds; the vector kernel against the
+// scalar pair law, bit for bit; the law's division-free 1/r and overlap
+// against long double; and the rebuild rule checked at every step while the
+// box shrinks.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
 
+#include "kernels/pair_contact.hpp"
 #include "src/prepare.hpp"
 #include "tests/support.hpp"
 
@@ -65,6 +69,95 @@ TEST(ContactForces, MatchBruteForceThroughACompression) {
   }
   EXPECT_GT(crossing_contacts, 0) << "no contact across the periodic boundary was checked";
   EXPECT_GT(pk.engine.neighbours().builds, builds_before + 2) << "too few Morton reorders were checked";
+}
+
+// The force kernel (AVX-512 where built for it) sums exactly what the scalar
+// pair law gives, entry by entry in list order: the same bits on every build.
+TEST(ContactForces, AreTheScalarPairLawSummedInListOrderToTheBit) {
+  Packing pk;
+  compress_to(pk.engine, pk.st, 0.66, -0.02);  // jammed: most entries are contacts
+  std::size_t rows_of_four = 0, odd_rows = 0;  // the kernel's 4-, 2- and 1-row paths must all run
+  const NeighbourList& list = pk.engine.neighbours();
+  for (std::size_t b = 0; b + 1 < list.block_offset.size(); ++b) {
+    const std::uint32_t rows = (list.block_offset[b + 1] - list.block_offset[b]) / NeighbourList::kLanes;
+    rows_of_four += rows >= 4;
+    odd_rows += rows % 2;
+  }
+  ASSERT_GT(rows_of_four, 0u);
+  ASSERT_GT(odd_rows, 0u);
+  for (int check = 0; check < 5; ++check) {
+    for (int k = 0; k < 50; ++k) pk.engine.advance(false);
+    Particles p = pk.st.particles;  // in the list's order
+    PackedParticles packed;
+    packed.pack(p);
+    const double L = pk.st.box_length(pk.engine.dt()), dt = pk.engine.dt();
+    const ContactLaw& law = pk.engine.law();
+    compute_contact_forces(packed, p, list, law, L, dt);
+    std::size_t touching = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      double f[3] = {0, 0, 0};
+      for (std::uint32_t e = list.offset[i]; e < list.offset[i + 1]; ++e) {
+        const std::uint32_t j = list.neighbour[e];
+        const PairContact c = pair_contact(p.sx[i], p.sy[i], p.sz[i], p.dsx[i], p.dsy[i], p.dsz[i], 0.5 * p.diameter[i],
+                                           p.sx[j], p.sy[j], p.sz[j], p.dsx[j], p.dsy[j], p.dsz[j], p.diameter[j], L,
+                                           L / dt, law.stiffness, law.viscosity);
+        touching += c.touching;
+        f[0] += c.f_over_r * c.x;
+        f[1] += c.f_over_r * c.y;
+        f[2] += c.f_over_r * c.z;
+      }
+      ASSERT_EQ(std::bit_cast<std::uint64_t>(p.fx[i]), std::bit_cast<std::uint64_t>(f[0])) << "particle " << i;
+      ASSERT_EQ(std::bit_cast<std::uint64_t>(p.fy[i]), std::bit_cast<std::uint64_t>(f[1])) << "particle " << i;
+      ASSERT_EQ(std::bit_cast<std::uint64_t>(p.fz[i]), std::bit_cast<std::uint64_t>(f[2])) << "particle " << i;
+    }
+    EXPECT_GT(touching, 3 * p.size()) << "too few contacts checked";
+  }
+}
+
+double ulp(double x) { return std::nextafter(std::abs(x), INFINITY) - std::abs(x); }
+
+TEST(PairLaw, InverseSqrtIsWithinThreeUlpOverTwentyFourDecades) {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> decade(-12, 12);
+  double worst = 0;
+  for (int k = 0; k < 200000; ++k) {
+    const double a = std::pow(10.0, decade(rng));
+    const long double exact = 1.0L / std::sqrt(static_cast<long double>(a));
+    const double y = inverse_sqrt(a);
+    worst = std::max(worst, static_cast<double>(std::abs(y - exact)) / ulp(static_cast<double>(exact)));
+  }
+  EXPECT_LE(worst, 3.0);
+  EXPECT_GT(worst, 0.5) << "not a division-free approximation any more? then update this test";
+}
+
+// The overlaps of a slow (XXXS) compression are 1e-7 of a diameter and less:
+// what matters is the absolute error of overlap = sigma - r, which must stay
+// at the rounding of sigma itself, and the force's with it.
+TEST(PairLaw, TinyOverlapsAndTheirForcesAreAccurateToTheRoundingOfSigma) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> uniform(0, 1), log_overlap(-10, -2);
+  const double L = 12.3, v_scale = L / 0.01, k = 1.0, gamma = 0.3;
+  for (int t = 0; t < 100000; ++t) {
+    const double di = 0.8 + 0.4 * uniform(rng), dj = 0.8 + 0.4 * uniform(rng);
+    const double sigma = 0.5 * (di + dj), r = sigma - std::pow(10.0, log_overlap(rng));
+    const double cz = 2 * uniform(rng) - 1, phi = 2 * M_PI * uniform(rng), sz = std::sqrt(1 - cz * cz);
+    const double xi = uniform(rng), yi = uniform(rng), zi = uniform(rng);
+    const double n[3] = {sz * std::cos(phi), sz * std::sin(phi), cz};
+    const double xj = xi - r * n[0] / L, yj = yi - r * n[1] / L, zj = zi - r * n[2] / L;  // j near i, maybe out of [0, 1)
+    const double u[3] = {1e-6 * (uniform(rng) - 0.5), 1e-6 * (uniform(rng) - 0.5), 1e-6 * (uniform(rng) - 0.5)};
+    const PairContact c = pair_contact(xi, yi, zi, u[0], u[1], u[2], 0.5 * di, xj, yj, zj, 0, 0, 0, dj, L, v_scale, k, gamma);
+    // the same inputs in long double
+    using LD = long double;
+    const LD x = L * (LD(xi) - xj), y = L * (LD(yi) - yj), z = L * (LD(zi) - zj);
+    const LD rr = std::sqrt(x * x + y * y + z * z);
+    const LD overlap = (LD(0.5) * di + LD(0.5) * dj) - rr;
+    if (overlap <= 0) continue;  // the rounding of xj moved it out of contact
+    const LD vn = v_scale * (u[0] * x + u[1] * y + u[2] * z) / rr;
+    const LD f_over_r = (k * overlap - gamma * vn) / rr;
+    ASSERT_TRUE(c.touching);
+    ASSERT_NEAR(c.overlap, static_cast<double>(overlap), 8 * ulp(sigma)) << "r " << r;
+    ASSERT_NEAR(c.f_over_r * c.x, static_cast<double>(f_over_r * x), 8 * ulp(sigma) * k + 1e-14 * std::abs(static_cast<double>(f_over_r * x)));
+  }
 }
 
 TEST(NeighbourList, RebuildRuleNeverMissesAContactWhileTheBoxShrinks) {
