@@ -47,7 +47,11 @@ void for_each_candidate(const Particles& p, const CellGrid& grid, std::size_t i,
 }  // namespace
 
 void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, NeighbourList& list) {
-  const std::size_t n = p.size();
+  // The caller's threads have all read the list's margin before the single
+  // below rewrites the list, and read p's size only after it has reordered p:
+  // a thread reading a vector in the middle of its swap got a torn size and
+  // ran past the end (a rare segfault on two threads).
+#pragma omp barrier
 #pragma omp single
   {
     const auto [dmin, dmax] = std::minmax_element(p.diameter.begin(), p.diameter.end());
@@ -57,8 +61,9 @@ void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, Nei
     grid.resize(CellGrid::cells_per_axis(L, list.sigma_max + skin));
     p.permute(morton_order(p, grid));
     fill_cell_starts(p, grid);
-    list.offset.assign(n + 1, 0);
+    list.offset.assign(p.size() + 1, 0);
   }
+  const std::size_t n = p.size();
 #pragma omp for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
     std::uint32_t count = 0;
