@@ -4,21 +4,21 @@
 #include <cmath>
 #include <limits>
 
+#include <omp.h>
+
 namespace jamdem {
 
 namespace {
 
 // Wrap a reduced coordinate back into [0, 1), counting the image crossed.
 // s - 1 and s + 1 are exact here (Sterbenz), so wrapping loses nothing.
+// Written as selects, not branches, so that the integration loop vectorises.
 inline void wrap(double& s, std::int32_t& image) {
-  if (s >= 1.0) {
-    s -= 1.0;
-    ++image;
-  } else if (s < 0.0) {
-    s += 1.0;
-    --image;
-    if (s >= 1.0) s = 0.0;  // s was -tiny: s + 1 rounded to 1
-  }
+  const bool above = s >= 1.0, below = s < 0.0;
+  double w = above ? s - 1.0 : below ? s + 1.0 : s;
+  w = w >= 1.0 ? 0.0 : w;  // s was -tiny: s + 1 rounded to 1
+  image += static_cast<std::int32_t>(above) - static_cast<std::int32_t>(below);
+  s = w;
 }
 
 template <bool Measure>
@@ -28,40 +28,62 @@ double step(Particles& p, PackedParticles& packed, const NeighbourList& list, do
   const double dt2_over_L = dt * dt / L;
   const double v_scale = L / (2 * dt);
   double max2 = 0;
-  bool finite = true;
-#pragma omp for schedule(static) nowait
-  for (std::size_t i = 0; i < n; ++i) {
-    const double a = 0.5 * gamma_b * dt * p.inv_mass[i];
+  double poison = 0;
+  // This thread's share of the particles (a static schedule, written out so
+  // that the loop can be a SIMD loop with this thread's own reductions).
+  const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
+  const std::size_t me = static_cast<std::size_t>(omp_get_thread_num());
+  const std::size_t begin = n * me / team, end = n * (me + 1) / team;
+  // The largest displacement does not depend on the order the lanes take
+  // their maxima in (d2 >= 0, never -0); `poison` sums 0 d2, which is 0
+  // unless some d2 is not finite, in any order.
+  double* __restrict sx = p.sx.data();
+  double* __restrict sy = p.sy.data();
+  double* __restrict sz = p.sz.data();
+  double* __restrict dsx = p.dsx.data();
+  double* __restrict dsy = p.dsy.data();
+  double* __restrict dsz = p.dsz.data();
+  std::int32_t* __restrict imx = p.imx.data();
+  std::int32_t* __restrict imy = p.imy.data();
+  std::int32_t* __restrict imz = p.imz.data();
+  const double* __restrict fx = p.fx.data();
+  const double* __restrict fy = p.fy.data();
+  const double* __restrict fz = p.fz.data();
+  const double* __restrict inv_mass = p.inv_mass.data();
+  const double* __restrict sx0 = list.sx0.data();
+  const double* __restrict sy0 = list.sy0.data();
+  const double* __restrict sz0 = list.sz0.data();
+  double* __restrict record = packed.record.data();
+#pragma omp simd reduction(max : max2) reduction(+ : poison)
+  for (std::size_t i = begin; i < end; ++i) {
+    const double a = 0.5 * gamma_b * dt * inv_mass[i];
     const double keep = (1 - a) / (1 + a);
-    const double push = p.inv_mass[i] * dt2_over_L / (1 + a);
-    const double ux = keep * p.dsx[i] + push * p.fx[i];
-    const double uy = keep * p.dsy[i] + push * p.fy[i];
-    const double uz = keep * p.dsz[i] + push * p.fz[i];
+    const double push = inv_mass[i] * dt2_over_L / (1 + a);
+    const double ux = keep * dsx[i] + push * fx[i];
+    const double uy = keep * dsy[i] + push * fy[i];
+    const double uz = keep * dsz[i] + push * fz[i];
     if constexpr (Measure) {
-      v->x[i] = v_scale * (ux + p.dsx[i]);
-      v->y[i] = v_scale * (uy + p.dsy[i]);
-      v->z[i] = v_scale * (uz + p.dsz[i]);
+      v->x[i] = v_scale * (ux + dsx[i]);
+      v->y[i] = v_scale * (uy + dsy[i]);
+      v->z[i] = v_scale * (uz + dsz[i]);
     }
-    p.dsx[i] = ux;
-    p.dsy[i] = uy;
-    p.dsz[i] = uz;
-    p.sx[i] += ux;
-    p.sy[i] += uy;
-    p.sz[i] += uz;
-    wrap(p.sx[i], p.imx[i]);
-    wrap(p.sy[i], p.imy[i]);
-    wrap(p.sz[i], p.imz[i]);
-    double* r = packed.of(i);
-    r[PackedParticles::kSx] = p.sx[i], r[PackedParticles::kSy] = p.sy[i], r[PackedParticles::kSz] = p.sz[i];
+    double x = sx[i] + ux, y = sy[i] + uy, z = sz[i] + uz;
+    wrap(x, imx[i]);
+    wrap(y, imy[i]);
+    wrap(z, imz[i]);
+    dsx[i] = ux, dsy[i] = uy, dsz[i] = uz;
+    sx[i] = x, sy[i] = y, sz[i] = z;
+    double* r = record + PackedParticles::kFields * i;
+    r[PackedParticles::kSx] = x, r[PackedParticles::kSy] = y, r[PackedParticles::kSz] = z;
     r[PackedParticles::kDsx] = ux, r[PackedParticles::kDsy] = uy, r[PackedParticles::kDsz] = uz;
-    const double dx = minimum_image(p.sx[i] - list.sx0[i]);
-    const double dy = minimum_image(p.sy[i] - list.sy0[i]);
-    const double dz = minimum_image(p.sz[i] - list.sz0[i]);
+    const double dx = minimum_image(x - sx0[i]);
+    const double dy = minimum_image(y - sy0[i]);
+    const double dz = minimum_image(z - sz0[i]);
     const double d2 = dx * dx + dy * dy + dz * dz;
-    finite &= std::isfinite(d2);
+    poison += 0.0 * d2;
     max2 = std::max(max2, d2);
   }
-  return finite ? max2 : std::numeric_limits<double>::quiet_NaN();
+  return poison == 0 ? max2 : std::numeric_limits<double>::quiet_NaN();
 }
 
 }  // namespace
