@@ -18,11 +18,13 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(tomlplusplus REQUIRED)
 find_package(CLI11 REQUIRED)
 
-# -fno-math-errno lets GCC inline sqrt (and so vectorise the force loop);
-# nothing here reads errno. -ffp-contract=off: a vector loop and its scalar
-# remainder must round alike. No -ffast-math: it would let the compiler reorder
+# -fno-math-errno lets GCC inline sqrt; nothing here reads errno.
+# -fno-trapping-math: nothing here traps on floating-point exceptions, and
+# without it GCC will not vectorise the portable force loop (it would not
+# if-convert the pair law's select); it changes no value.
+# -ffp-contract=off: a vector loop and its scalar remainder must round alike. No -ffast-math: it would let the compiler reorder
 # sums, and results must not depend on how the compiler felt that day.
-add_compile_options(-Wall -Wextra -fno-math-errno -ffp-contract=off)
+add_compile_options(-Wall -Wextra -fno-math-errno -fno-trapping-math -ffp-contract=off)
 if(JAMDEM_NATIVE)
   add_compile_options(-march=native)
 endif()

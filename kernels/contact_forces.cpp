@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include <omp.h>
+
 #if defined(__AVX512F__)
 #include <immintrin.h>
 #endif
@@ -165,21 +167,40 @@ void block_forces(const P& packed, const NeighbourList& list, std::size_t b, con
 #pragma GCC diagnostic pop
 #else
 // Block b, portable: GCC vectorises the lane loop (at 256 bits on AVX2).
+// Two rows go through it at once, for the reason given for R rows above;
+// their terms are then added row by row, in order.
 void block_forces(const P& packed, const NeighbourList& list, std::size_t b, const Law& law, Particles& p) {
   alignas(64) double fx[W] = {}, fy[W] = {}, fz[W] = {};
+  alignas(64) double tx[2 * W], ty[2 * W], tz[2 * W];
+  alignas(64) double own[P::kFields][2 * W];  // the lanes' fields, twice over for two rows
   const std::uint32_t* lane = list.lane_particle.data() + b * W;
-  const double* own[W];  // spare lanes copy lane 0
-  for (std::uint32_t l = 0; l < W; ++l) own[l] = packed.of(lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0]);
-  const std::uint32_t* __restrict js = list.sliced.data();
-  for (std::uint32_t e = list.block_offset[b]; e < list.block_offset[b + 1]; e += W) {
-#pragma omp simd aligned(fx, fy, fz : 64)
-    for (std::uint32_t l = 0; l < W; ++l) {
-      const PairContact pc = record_contact(own[l], packed.of(js[e + l]), law.L, law.v_scale, law.k, law.gamma);
-      fx[l] += pc.f_over_r * pc.x;
-      fy[l] += pc.f_over_r * pc.y;
-      fz[l] += pc.f_over_r * pc.z;
-    }
+  for (std::uint32_t l = 0; l < 2 * W; ++l) {
+    const std::uint32_t i = lane[l % W] != NeighbourList::kNoParticle ? lane[l % W] : lane[0];  // spare lanes copy lane 0
+    for (int f = 0; f < P::kFields; ++f) own[f][l] = packed.of(i)[f];
   }
+  const double* __restrict r = packed.record.data();
+  const std::uint32_t* __restrict js = list.sliced.data();
+  const auto add_rows = [&](std::uint32_t e, std::uint32_t rows) {
+#pragma omp simd aligned(tx, ty, tz : 64)
+    for (std::uint32_t l = 0; l < rows * W; ++l) {
+      const std::size_t j = std::size_t{P::kFields} * js[e + l];
+      const PairContact pc = pair_contact(own[P::kSx][l], own[P::kSy][l], own[P::kSz][l], own[P::kDsx][l],
+                                          own[P::kDsy][l], own[P::kDsz][l], 0.5 * own[P::kDiameter][l],
+                                          r[j + P::kSx], r[j + P::kSy], r[j + P::kSz], r[j + P::kDsx],
+                                          r[j + P::kDsy], r[j + P::kDsz], r[j + P::kDiameter], law.L, law.v_scale,
+                                          law.k, law.gamma);
+      tx[l] = pc.f_over_r * pc.x;
+      ty[l] = pc.f_over_r * pc.y;
+      tz[l] = pc.f_over_r * pc.z;
+    }
+    for (std::uint32_t row = 0; row < rows; ++row)
+      for (std::uint32_t l = 0; l < W; ++l)
+        fx[l] += tx[row * W + l], fy[l] += ty[row * W + l], fz[l] += tz[row * W + l];
+  };
+  std::uint32_t e = list.block_offset[b];
+  const std::uint32_t end = list.block_offset[b + 1];
+  for (; e + 2 * W <= end; e += 2 * W) add_rows(e, 2);
+  if (e < end) add_rows(e, 1);
   for (std::uint32_t l = 0; l < W && lane[l] != NeighbourList::kNoParticle; ++l) {
     p.fx[lane[l]] = fx[l];
     p.fy[lane[l]] = fy[l];
@@ -227,9 +248,22 @@ void compute_contact_forces(const PackedParticles& packed, Particles& p, const N
                             const ContactLaw& law, double L, double dt, ContactMeasurements* measure) {
   // v_scale: reduced displacement per step -> velocity
   const Law constants{L, L / dt, law.stiffness, law.viscosity};
-  const std::size_t blocks = list.block_offset.size() - 1;
-#pragma omp for schedule(static)
-  for (std::size_t b = 0; b < blocks; ++b) block_forces(packed, list, b, constants, p);
+  // Blocks shared by work (list entries), not by count: a block's cost is
+  // its number of rows, which varies twofold. Which thread computes a block
+  // changes no bit of it.
+  const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
+  const std::size_t me = static_cast<std::size_t>(omp_get_thread_num());
+  const std::uint64_t entries = list.block_offset.back();
+  const auto first_block = [&](std::size_t t) {
+    const std::uint64_t share = entries * t / team;
+    return static_cast<std::size_t>(
+        std::lower_bound(list.block_offset.begin(), list.block_offset.end() - 1, share,
+                         [](std::uint32_t offset, std::uint64_t value) { return offset < value; }) -
+        list.block_offset.begin());
+  };
+  for (std::size_t b = first_block(me), end = first_block(me + 1); b < end; ++b)
+    block_forces(packed, list, b, constants, p);
+#pragma omp barrier
   if (measure) measure_contacts(packed, list, constants, measure);
 }
 
