@@ -64,29 +64,33 @@ void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, Nei
     list.offset.assign(p.size() + 1, 0);
   }
   const std::size_t n = p.size();
+  // One pass over the candidates: each thread lists its own particles (a
+  // contiguous static share) into its buffer, then copies it into place
+  // once the offsets are known. (Two passes, count then fill, checked every
+  // candidate twice.)
+  thread_local std::vector<std::uint32_t> found;
+  found.clear();
+  std::size_t first = n;  // this thread's first particle
 #pragma omp for schedule(static)
   for (std::size_t i = 0; i < n; ++i) {
-    std::uint32_t count = 0;
-    for_each_candidate(p, grid, i, [&](std::size_t j) { count += within_range(p, i, j, L, skin); });
-    list.offset[i + 1] = count;
+    first = std::min(first, i);
+    const std::size_t start = found.size();
+    for_each_candidate(p, grid, i, [&](std::size_t j) {
+      if (within_range(p, i, j, L, skin)) found.push_back(static_cast<std::uint32_t>(j));
+    });
+    // Neighbours in id order: the force sum then runs over i's contacts in an
+    // order fixed by the ids alone, whenever and with whatever skin the list
+    // was built (pairs in the skin add exact zeros).
+    std::sort(found.begin() + start, found.end(), [&](std::uint32_t a, std::uint32_t b) { return p.id[a] < p.id[b]; });
+    list.offset[i + 1] = static_cast<std::uint32_t>(found.size() - start);
   }
 #pragma omp single
   {
     std::partial_sum(list.offset.begin(), list.offset.end(), list.offset.begin());
     list.neighbour.resize(list.offset[n]);
   }
-#pragma omp for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    std::uint32_t k = list.offset[i];
-    for_each_candidate(p, grid, i, [&](std::size_t j) {
-      if (within_range(p, i, j, L, skin)) list.neighbour[k++] = static_cast<std::uint32_t>(j);
-    });
-    // Neighbours in id order: the force sum then runs over i's contacts in an
-    // order fixed by the ids alone, whenever and with whatever skin the list
-    // was built (pairs in the skin add exact zeros).
-    std::sort(list.neighbour.begin() + list.offset[i], list.neighbour.begin() + k,
-              [&](std::uint32_t a, std::uint32_t b) { return p.id[a] < p.id[b]; });
-  }
+  if (first < n) std::copy(found.begin(), found.end(), list.neighbour.begin() + list.offset[first]);
+#pragma omp barrier
   // Sliced-ELL copy (see neighbours.hpp).
   constexpr std::uint32_t W = NeighbourList::kLanes, kWindow = NeighbourList::kWindow;
   const std::size_t blocks = (n + W - 1) / W, windows = (n + kWindow - 1) / kWindow;
