@@ -178,8 +178,11 @@ TEST_F(Resume, CorruptedOrTruncatedNewestCheckpointFallsBackToThePrevious) {
     wait_for(dir / damage, "phase compression");
     ::kill(p.pid, SIGKILL);
     p.wait();
+    // Two, or three when the kill fell between publishing the newest and
+    // pruning the oldest (a window the resume handles like any other).
     const auto checkpoints = list_checkpoints(dir / damage);
-    ASSERT_EQ(checkpoints.size(), 2u);
+    ASSERT_GE(checkpoints.size(), 2u);
+    ASSERT_LE(checkpoints.size(), 3u);
     const fs::path newest = checkpoints.front();
     const auto size = fs::file_size(newest);
     if (damage == "truncate") {
