@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include <omp.h>
-
 #if defined(__AVX512F__)
 #include <immintrin.h>
 #endif
@@ -248,22 +246,12 @@ void compute_contact_forces(const PackedParticles& packed, Particles& p, const N
                             const ContactLaw& law, double L, double dt, ContactMeasurements* measure) {
   // v_scale: reduced displacement per step -> velocity
   const Law constants{L, L / dt, law.stiffness, law.viscosity};
-  // Blocks shared by work (list entries), not by count: a block's cost is
-  // its number of rows, which varies twofold. Which thread computes a block
-  // changes no bit of it.
-  const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
-  const std::size_t me = static_cast<std::size_t>(omp_get_thread_num());
-  const std::uint64_t entries = list.block_offset.back();
-  const auto first_block = [&](std::size_t t) {
-    const std::uint64_t share = entries * t / team;
-    return static_cast<std::size_t>(
-        std::lower_bound(list.block_offset.begin(), list.block_offset.end() - 1, share,
-                         [](std::uint32_t offset, std::uint64_t value) { return offset < value; }) -
-        list.block_offset.begin());
-  };
-  for (std::size_t b = first_block(me), end = first_block(me + 1); b < end; ++b)
-    block_forces(packed, list, b, constants, p);
-#pragma omp barrier
+  // Blocks handed out eight at a time as threads come free: their costs
+  // vary twofold, and on a shared machine so do the threads' speeds. Which
+  // thread computes a block changes no bit of it.
+  const std::size_t blocks = list.block_offset.size() - 1;
+#pragma omp for schedule(dynamic, 8)
+  for (std::size_t b = 0; b < blocks; ++b) block_forces(packed, list, b, constants, p);
   if (measure) measure_contacts(packed, list, constants, measure);
 }
 
