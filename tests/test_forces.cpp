@@ -76,14 +76,16 @@ TEST(ContactForces, MatchBruteForceThroughACompression) {
 TEST(ContactForces, AreTheScalarPairLawSummedInListOrderToTheBit) {
   Packing pk;
   compress_to(pk.engine, pk.st, 0.66, -0.02);  // jammed: most entries are contacts
-  std::size_t rows_of_four = 0, odd_rows = 0;  // the kernel's 4-, 2- and 1-row paths must all run
+  std::size_t rows_of_four = 0, pair_left = 0, odd_rows = 0;  // the kernel's 4-, 2- and 1-row paths must all run
   const NeighbourList& list = pk.engine.neighbours();
   for (std::size_t b = 0; b + 1 < list.block_offset.size(); ++b) {
     const std::uint32_t rows = (list.block_offset[b + 1] - list.block_offset[b]) / NeighbourList::kLanes;
     rows_of_four += rows >= 4;
+    pair_left += rows % 4 >= 2;
     odd_rows += rows % 2;
   }
   ASSERT_GT(rows_of_four, 0u);
+  ASSERT_GT(pair_left, 0u);
   ASSERT_GT(odd_rows, 0u);
   for (int check = 0; check < 5; ++check) {
     for (int k = 0; k < 50; ++k) pk.engine.advance(false);
