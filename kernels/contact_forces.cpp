@@ -209,10 +209,9 @@ void block_forces(const P& packed, const NeighbourList& list, std::size_t b, con
 
 // An output step's sums over each particle's contacts, in its list order.
 void measure_contacts(const P& packed, const NeighbourList& list, const Law& law, ContactMeasurements* m) {
-  const std::size_t n = list.offset.size() - 1;
   const std::uint32_t* __restrict nb = list.neighbour.data();
-#pragma omp for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
+  const ThreadShare own = thread_share(list.offset.size() - 1);
+  for (std::size_t i = own.begin; i < own.end; ++i) {
     double w[6] = {0, 0, 0, 0, 0, 0};
     double energy = 0, overlap_sum = 0, overlap_max = 0;
     std::uint32_t contacts = 0;
@@ -246,13 +245,12 @@ void compute_contact_forces(const PackedParticles& packed, Particles& p, const N
                             const ContactLaw& law, double L, double dt, ContactMeasurements* measure) {
   // v_scale: reduced displacement per step -> velocity
   const Law constants{L, L / dt, law.stiffness, law.viscosity};
-  // Blocks handed out eight at a time as threads come free: their costs
-  // vary twofold, and on a shared machine so do the threads' speeds. Which
-  // thread computes a block changes no bit of it.
-  const std::size_t blocks = list.block_offset.size() - 1;
-#pragma omp for schedule(dynamic, 8)
-  for (std::size_t b = 0; b < blocks; ++b) block_forces(packed, list, b, constants, p);
+  // Each thread the blocks of its own particles (whole windows, so whole
+  // blocks). Which thread computes a block changes no bit of it.
+  const ThreadShare own = thread_share(p.size());
+  for (std::size_t b = own.begin / W; b * W < own.end; ++b) block_forces(packed, list, b, constants, p);
   if (measure) measure_contacts(packed, list, constants, measure);
+#pragma omp barrier
 }
 
 }  // namespace jamdem

@@ -44,44 +44,39 @@ double step(Particles& p, PackedParticles& packed, const NeighbourList& list, do
   const double* __restrict sy0 = list.sy0.data();
   const double* __restrict sz0 = list.sz0.data();
   double* __restrict record = packed.record.data();
-  // Chunks handed out as threads come free (on a shared machine the two
-  // threads rarely run at one speed), each a SIMD loop with its own
-  // reductions. The largest displacement does not depend on the order the
-  // maxima are taken in (d2 >= 0, never -0); `poison` sums 0 d2, which is 0
-  // unless some d2 is not finite, in any order.
-  constexpr std::size_t kChunk = 512;
-#pragma omp for schedule(dynamic, 1) nowait
-  for (std::size_t c = 0; c < (n + kChunk - 1) / kChunk; ++c) {
-    const std::size_t begin = c * kChunk, end = std::min(n, begin + kChunk);
+  // This thread's own particles (kernels/particles.hpp), as one SIMD loop
+  // with its own reductions. The largest displacement does not depend on the
+  // order the maxima are taken in (d2 >= 0, never -0); `poison` sums 0 d2,
+  // which is 0 unless some d2 is not finite, in any order.
+  const ThreadShare own = thread_share(n);
 #pragma omp simd reduction(max : max2) reduction(+ : poison)
-    for (std::size_t i = begin; i < end; ++i) {
-      const double a = 0.5 * gamma_b * dt * inv_mass[i];
-      const double keep = (1 - a) / (1 + a);
-      const double push = inv_mass[i] * dt2_over_L / (1 + a);
-      const double ux = keep * dsx[i] + push * fx[i];
-      const double uy = keep * dsy[i] + push * fy[i];
-      const double uz = keep * dsz[i] + push * fz[i];
-      if constexpr (Measure) {
-        v->x[i] = v_scale * (ux + dsx[i]);
-        v->y[i] = v_scale * (uy + dsy[i]);
-        v->z[i] = v_scale * (uz + dsz[i]);
-      }
-      double x = sx[i] + ux, y = sy[i] + uy, z = sz[i] + uz;
-      wrap(x, imx[i]);
-      wrap(y, imy[i]);
-      wrap(z, imz[i]);
-      dsx[i] = ux, dsy[i] = uy, dsz[i] = uz;
-      sx[i] = x, sy[i] = y, sz[i] = z;
-      double* r = record + PackedParticles::kFields * i;
-      r[PackedParticles::kSx] = x, r[PackedParticles::kSy] = y, r[PackedParticles::kSz] = z;
-      r[PackedParticles::kDsx] = ux, r[PackedParticles::kDsy] = uy, r[PackedParticles::kDsz] = uz;
-      const double dx = minimum_image(x - sx0[i]);
-      const double dy = minimum_image(y - sy0[i]);
-      const double dz = minimum_image(z - sz0[i]);
-      const double d2 = dx * dx + dy * dy + dz * dz;
-      poison += 0.0 * d2;
-      max2 = std::max(max2, d2);
+  for (std::size_t i = own.begin; i < own.end; ++i) {
+    const double a = 0.5 * gamma_b * dt * inv_mass[i];
+    const double keep = (1 - a) / (1 + a);
+    const double push = inv_mass[i] * dt2_over_L / (1 + a);
+    const double ux = keep * dsx[i] + push * fx[i];
+    const double uy = keep * dsy[i] + push * fy[i];
+    const double uz = keep * dsz[i] + push * fz[i];
+    if constexpr (Measure) {
+      v->x[i] = v_scale * (ux + dsx[i]);
+      v->y[i] = v_scale * (uy + dsy[i]);
+      v->z[i] = v_scale * (uz + dsz[i]);
     }
+    double x = sx[i] + ux, y = sy[i] + uy, z = sz[i] + uz;
+    wrap(x, imx[i]);
+    wrap(y, imy[i]);
+    wrap(z, imz[i]);
+    dsx[i] = ux, dsy[i] = uy, dsz[i] = uz;
+    sx[i] = x, sy[i] = y, sz[i] = z;
+    double* r = record + PackedParticles::kFields * i;
+    r[PackedParticles::kSx] = x, r[PackedParticles::kSy] = y, r[PackedParticles::kSz] = z;
+    r[PackedParticles::kDsx] = ux, r[PackedParticles::kDsy] = uy, r[PackedParticles::kDsz] = uz;
+    const double dx = minimum_image(x - sx0[i]);
+    const double dy = minimum_image(y - sy0[i]);
+    const double dz = minimum_image(z - sz0[i]);
+    const double d2 = dx * dx + dy * dy + dz * dz;
+    poison += 0.0 * d2;
+    max2 = std::max(max2, d2);
   }
   return poison == 0 ? max2 : std::numeric_limits<double>::quiet_NaN();
 }

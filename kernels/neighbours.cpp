@@ -64,16 +64,14 @@ void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, Nei
     list.offset.assign(p.size() + 1, 0);
   }
   const std::size_t n = p.size();
-  // One pass over the candidates: each thread lists its own particles (a
-  // contiguous static share) into its buffer, then copies it into place
-  // once the offsets are known. (Two passes, count then fill, checked every
+  // One pass over the candidates: each thread lists its own particles
+  // (kernels/particles.hpp) into its buffer, then copies it into place once
+  // the offsets are known. (Two passes, count then fill, checked every
   // candidate twice.)
   thread_local std::vector<std::uint32_t> found;
   found.clear();
-  std::size_t first = n;  // this thread's first particle
-#pragma omp for schedule(static)
-  for (std::size_t i = 0; i < n; ++i) {
-    first = std::min(first, i);
+  const ThreadShare own = thread_share(n);
+  for (std::size_t i = own.begin; i < own.end; ++i) {
     const std::size_t start = found.size();
     for_each_candidate(p, grid, i, [&](std::size_t j) {
       if (within_range(p, i, j, L, skin)) found.push_back(static_cast<std::uint32_t>(j));
@@ -84,24 +82,24 @@ void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, Nei
     std::sort(found.begin() + start, found.end(), [&](std::uint32_t a, std::uint32_t b) { return p.id[a] < p.id[b]; });
     list.offset[i + 1] = static_cast<std::uint32_t>(found.size() - start);
   }
+#pragma omp barrier
 #pragma omp single
   {
     std::partial_sum(list.offset.begin(), list.offset.end(), list.offset.begin());
     list.neighbour.resize(list.offset[n]);
   }
-  if (first < n) std::copy(found.begin(), found.end(), list.neighbour.begin() + list.offset[first]);
+  std::copy(found.begin(), found.end(), list.neighbour.begin() + list.offset[own.begin]);
 #pragma omp barrier
   // Sliced-ELL copy (see neighbours.hpp).
   constexpr std::uint32_t W = NeighbourList::kLanes, kWindow = NeighbourList::kWindow;
-  const std::size_t blocks = (n + W - 1) / W, windows = (n + kWindow - 1) / kWindow;
+  const std::size_t blocks = (n + W - 1) / W;
   auto length = [&](std::uint32_t i) { return list.offset[i + 1] - list.offset[i]; };
 #pragma omp single
   {
     list.lane_particle.assign(blocks * W, NeighbourList::kNoParticle);
     list.block_offset.assign(blocks + 1, 0);
   }
-#pragma omp for schedule(static)
-  for (std::size_t w = 0; w < windows; ++w) {
+  for (std::size_t w = own.begin / kWindow; w * kWindow < own.end; ++w) {
     const std::size_t first = w * kWindow, last = std::min(n, first + kWindow);
     std::uint32_t* lanes = list.lane_particle.data() + first;
     std::iota(lanes, lanes + (last - first), static_cast<std::uint32_t>(first));
@@ -110,23 +108,24 @@ void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, Nei
     for (std::size_t b = first / W; b * W < last; ++b)
       list.block_offset[b + 1] = length(list.lane_particle[b * W]) * W;  // the block's longest list
   }
+#pragma omp barrier
 #pragma omp single
   {
     std::partial_sum(list.block_offset.begin(), list.block_offset.end(), list.block_offset.begin());
     list.sliced.resize(list.block_offset[blocks]);
   }
-#pragma omp for schedule(static)
-  for (std::size_t b = 0; b < blocks; ++b) {
+  for (std::size_t b = own.begin / W; b * W < own.end; ++b) {
     const std::uint32_t rows = (list.block_offset[b + 1] - list.block_offset[b]) / W;
     const std::uint32_t first = list.lane_particle[b * W];  // always a particle
     for (std::uint32_t l = 0; l < W; ++l) {
       const std::uint32_t i = list.lane_particle[b * W + l];
       const bool real = i != NeighbourList::kNoParticle;
-      const std::uint32_t own = real ? i : first, count = real ? length(i) : 0;
+      const std::uint32_t self = real ? i : first, count = real ? length(i) : 0;
       for (std::uint32_t r = 0; r < rows; ++r)
-        list.sliced[list.block_offset[b] + r * W + l] = r < count ? list.neighbour[list.offset[i] + r] : own;
+        list.sliced[list.block_offset[b] + r * W + l] = r < count ? list.neighbour[list.offset[i] + r] : self;
     }
   }
+#pragma omp barrier
 #pragma omp single
   {
     list.sx0 = p.sx;

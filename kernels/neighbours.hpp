@@ -37,7 +37,7 @@ struct NeighbourList {
   // neighbour of each lane's particle, padded with the particle itself
   // (r = 0 adds nothing). Each particle's sum order is still its list order.
   static constexpr std::uint32_t kLanes = 8;
-  static constexpr std::uint32_t kWindow = 64;
+  static constexpr std::uint32_t kWindow = kShareWindow;  // a window never straddles two threads' shares
   static constexpr std::uint32_t kNoParticle = ~std::uint32_t{0};
   std::vector<std::uint32_t> lane_particle;
   std::vector<std::uint32_t> block_offset;

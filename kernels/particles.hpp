@@ -10,6 +10,9 @@
 //
 // The arrays are permuted into Morton order at neighbour rebuilds; `id` is the
 // stable particle id, and everything written to disk is in id order.
+#include <omp.h>
+
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <new>
@@ -85,6 +88,26 @@ struct Particles {
   std::vector<AlignedVector<std::int32_t>*> image_arrays() { return {&imx, &imy, &imz}; }
 };
 
+// The particles [begin, end) the calling thread owns in every pass of a step
+// (packing, forces, integration, list build): a contiguous run of whole
+// windows of kShareWindow particles, the same run in each pass while n and the
+// team stay the same (outside a parallel region: all of them). Each core then
+// reads back mostly the data it wrote itself. Where cores are far apart (this
+// project's two vCPUs: a cache line takes ~200 ns to move from one to the
+// other) that decides the speed: handing work out to whichever thread came
+// free made two threads slower than one (bench/README.md, step 14).
+constexpr std::size_t kShareWindow = 64;
+struct ThreadShare {
+  std::size_t begin, end;
+};
+inline ThreadShare thread_share(std::size_t n) {
+  const std::size_t windows = (n + kShareWindow - 1) / kShareWindow;
+  const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+  const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
+  const std::size_t first = windows * t / team, last = windows * (t + 1) / team;
+  return {std::min(n, first * kShareWindow), std::min(n, last * kShareWindow)};
+}
+
 // Each particle's force-pass inputs packed into one 64-byte record: reduced
 // position, diameter, reduced displacement over the last step, one spare.
 // A neighbour then costs one cache line and one load instead of seven
@@ -100,12 +123,13 @@ struct PackedParticles {
     const std::size_t n = p.size();
 #pragma omp single
     record.resize(kFields * n);
-#pragma omp for schedule(static)
-    for (std::size_t i = 0; i < n; ++i) {
+    const ThreadShare own = thread_share(n);
+    for (std::size_t i = own.begin; i < own.end; ++i) {
       double* r = of(i);
       r[kSx] = p.sx[i], r[kSy] = p.sy[i], r[kSz] = p.sz[i], r[kDiameter] = p.diameter[i];
       r[kDsx] = p.dsx[i], r[kDsy] = p.dsy[i], r[kDsz] = p.dsz[i], r[kFields - 1] = 0;
     }
+#pragma omp barrier
   }
   const double* of(std::size_t i) const { return record.data() + kFields * i; }
   double* of(std::size_t i) { return record.data() + kFields * i; }
