@@ -43,7 +43,8 @@ add_library(jamdem_kernels STATIC
   kernels/cells.cpp
   kernels/neighbours.cpp
   kernels/contact_forces.cpp
-  kernels/integrate.cpp)
+  kernels/integrate.cpp
+  kernels/packed_particles.cpp)
 target_include_directories(jamdem_kernels PUBLIC ${CMAKE_SOURCE_DIR})
 target_link_libraries(jamdem_kernels PUBLIC OpenMP::OpenMP_CXX)
 

@@ -81,10 +81,22 @@ struct Setup {
   Profile profile;
   State st;
   Engine engine;
-  PackedParticles packed;  // for the kernels called on their own
-  explicit Setup(std::int64_t n) : profile(bench_profile(n)), st(jammed(n)), engine(profile, st) {
-    engine.run(1, false);
-    packed.pack(st.particles);
+  explicit Setup(std::int64_t n) : profile(bench_profile(n)), st(jammed(n)), engine(profile, st) { engine.run(1, false); }
+};
+
+// For the kernels called on their own: the particles listed and packed for
+// a team of `threads`, as the engine does for that team.
+struct Listed {
+  CellGrid grid;
+  NeighbourList list;
+  PackedParticles packed;
+  Listed(Setup& s, int threads) {
+    const double L = s.st.box_length(s.engine.dt());
+#pragma omp parallel num_threads(threads)
+    {
+      rebuild_neighbours(s.st.particles, L, s.profile.numerics.skin * s.profile.scene.mean_diameter, grid, list);
+      packed.resize(list, s.st.particles.size());
+    }
   }
 };
 
@@ -127,9 +139,10 @@ void BM_ContactForces(benchmark::State& state) {
   Setup s(state.range(0));
   const double L = s.st.box_length(s.engine.dt());
   const int threads = static_cast<int>(state.range(1));
+  Listed l(s, threads);
   for (auto _ : state) {
 #pragma omp parallel num_threads(threads)
-    compute_contact_forces(s.packed, s.st.particles, s.engine.neighbours(), s.engine.law(), L, s.engine.dt());
+    compute_contact_forces(l.packed, s.st.particles, l.list, s.engine.law(), L, s.engine.dt());
   }
   per_particle(state, s.st.particles.size());
 }
@@ -138,10 +151,10 @@ void BM_Integrate(benchmark::State& state) {
   Setup s(state.range(0));
   const double L = s.st.box_length(s.engine.dt());
   const int threads = static_cast<int>(state.range(1));
+  Listed l(s, threads);
   for (auto _ : state) {
 #pragma omp parallel num_threads(threads)
-    integrate(s.st.particles, s.packed, s.engine.neighbours(), L, s.engine.dt(),
-              s.profile.scene.material.background_viscosity);
+    integrate(s.st.particles, l.list, L, s.engine.dt(), s.profile.scene.material.background_viscosity);
   }
   per_particle(state, s.st.particles.size());
 }

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 #if defined(__AVX512F__)
 #include <immintrin.h>
@@ -23,13 +25,6 @@ void ContactMeasurements::resize(std::size_t particles, std::size_t entries) {  
 namespace {
 
 using P = PackedParticles;
-
-// pair_contact between the particles of records a (i) and b (j).
-inline PairContact record_contact(const double* a, const double* b, double L, double v_scale, double k, double gamma) {
-  return pair_contact(a[P::kSx], a[P::kSy], a[P::kSz], a[P::kDsx], a[P::kDsy], a[P::kDsz], 0.5 * a[P::kDiameter],
-                      b[P::kSx], b[P::kSy], b[P::kSz], b[P::kDsx], b[P::kDsy], b[P::kDsz], b[P::kDiameter], L,
-                      v_scale, k, gamma);
-}
 
 // Forces run over blocks of kLanes particles with their lists in sliced-ELL
 // form (kernels/neighbours.hpp): one SIMD lane per particle, the lanes
@@ -80,8 +75,8 @@ inline void transpose8(__m512d r[8]) {
 }
 
 // The 8 records of index[0..7], transposed into fields.
-inline void load_fields(const P& packed, const std::uint32_t* index, __m512d field[8]) {
-  for (std::uint32_t l = 0; l < W; ++l) field[l] = _mm512_load_pd(packed.of(index[l]));
+inline void load_fields(const double* records, const std::uint32_t* index, __m512d field[8]) {
+  for (std::uint32_t l = 0; l < W; ++l) field[l] = _mm512_load_pd(records + std::size_t{P::kFields} * index[l]);
   transpose8(field);
 }
 
@@ -97,11 +92,11 @@ inline __m512d image(__m512d a, __m512d L) {
 
 // Rows [e, e + R W) of a block into the sums f[0..2].
 template <int R>
-inline void add_rows(const Lanes& i, const P& packed, const std::uint32_t* js, __m512d f[3]) {
+inline void add_rows(const Lanes& i, const double* records, const std::uint32_t* js, __m512d f[3]) {
   const __m512d zero = _mm512_setzero_pd();
   __m512d j[R][8], x[R], y[R], z[R], sigma[R], r2[R], half_r2[R], inv_r[R], f_over_r[R];
   __mmask8 touching[R];
-  for (int u = 0; u < R; ++u) load_fields(packed, js + u * W, j[u]);
+  for (int u = 0; u < R; ++u) load_fields(records, js + u * W, j[u]);
   for (int u = 0; u < R; ++u) {
     x[u] = image(_mm512_sub_pd(i.field[P::kSx], j[u][P::kSx]), i.L);
     y[u] = image(_mm512_sub_pd(i.field[P::kSy], j[u][P::kSy]), i.L);
@@ -139,12 +134,14 @@ inline void add_rows(const Lanes& i, const P& packed, const std::uint32_t* js, _
   }
 }
 
-void block_forces(const P& packed, const NeighbourList& list, std::size_t b, const Law& law, Particles& p) {
+void block_forces(const double* records, const NeighbourList& list, std::size_t b, std::size_t first, const Law& law,
+                  Particles& p) {
   const std::uint32_t* lane = list.lane_particle.data() + b * W;
-  std::uint32_t own[W];  // spare lanes copy lane 0
-  for (std::uint32_t l = 0; l < W; ++l) own[l] = lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0];
+  std::uint32_t own[W];  // record indices; spare lanes copy lane 0
+  for (std::uint32_t l = 0; l < W; ++l)
+    own[l] = static_cast<std::uint32_t>((lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0]) - first);
   Lanes i;
-  load_fields(packed, own, i.field);
+  load_fields(records, own, i.field);
   i.half = _mm512_set1_pd(0.5), i.three_halves = _mm512_set1_pd(1.5);
   i.L = _mm512_set1_pd(law.L), i.v_scale = _mm512_set1_pd(law.v_scale);
   i.k = _mm512_set1_pd(law.k), i.gamma = _mm512_set1_pd(law.gamma);
@@ -152,9 +149,9 @@ void block_forces(const P& packed, const NeighbourList& list, std::size_t b, con
   const std::uint32_t* js = list.sliced.data();
   std::uint32_t e = list.block_offset[b];
   const std::uint32_t end = list.block_offset[b + 1];
-  for (; e + 4 * W <= end; e += 4 * W) add_rows<4>(i, packed, js + e, f);
-  for (; e + 2 * W <= end; e += 2 * W) add_rows<2>(i, packed, js + e, f);
-  if (e < end) add_rows<1>(i, packed, js + e, f);
+  for (; e + 4 * W <= end; e += 4 * W) add_rows<4>(i, records, js + e, f);
+  for (; e + 2 * W <= end; e += 2 * W) add_rows<2>(i, records, js + e, f);
+  if (e < end) add_rows<1>(i, records, js + e, f);
   const __m256i lanes = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(lane));
   const __mmask8 used =
       _mm256_cmpneq_epu32_mask(lanes, _mm256_set1_epi32(static_cast<int>(NeighbourList::kNoParticle)));
@@ -167,16 +164,17 @@ void block_forces(const P& packed, const NeighbourList& list, std::size_t b, con
 // Block b, portable: GCC vectorises the lane loop (at 256 bits on AVX2).
 // Two rows go through it at once, for the reason given for R rows above;
 // their terms are then added row by row, in order.
-void block_forces(const P& packed, const NeighbourList& list, std::size_t b, const Law& law, Particles& p) {
+void block_forces(const double* records, const NeighbourList& list, std::size_t b, std::size_t first, const Law& law,
+                  Particles& p) {
   alignas(64) double fx[W] = {}, fy[W] = {}, fz[W] = {};
   alignas(64) double tx[2 * W], ty[2 * W], tz[2 * W];
   alignas(64) double own[P::kFields][2 * W];  // the lanes' fields, twice over for two rows
   const std::uint32_t* lane = list.lane_particle.data() + b * W;
   for (std::uint32_t l = 0; l < 2 * W; ++l) {
     const std::uint32_t i = lane[l % W] != NeighbourList::kNoParticle ? lane[l % W] : lane[0];  // spare lanes copy lane 0
-    for (int f = 0; f < P::kFields; ++f) own[f][l] = packed.of(i)[f];
+    for (int f = 0; f < P::kFields; ++f) own[f][l] = records[P::kFields * (i - first) + f];
   }
-  const double* __restrict r = packed.record.data();
+  const double* __restrict r = records;
   const std::uint32_t* __restrict js = list.sliced.data();
   const auto add_rows = [&](std::uint32_t e, std::uint32_t rows) {
 #pragma omp simd aligned(tx, ty, tz : 64)
@@ -207,16 +205,20 @@ void block_forces(const P& packed, const NeighbourList& list, std::size_t b, con
 }
 #endif
 
-// An output step's sums over each particle's contacts, in its list order.
-void measure_contacts(const P& packed, const NeighbourList& list, const Law& law, ContactMeasurements* m) {
+// An output step's sums over each particle's contacts, in its list order
+// (from p, which holds what the records hold).
+void measure_contacts(const Particles& p, const NeighbourList& list, const Law& law, ContactMeasurements* m) {
   const std::uint32_t* __restrict nb = list.neighbour.data();
-  const ThreadShare own = thread_share(list.offset.size() - 1);
+  const ThreadShare own = thread_share(p.size());
   for (std::size_t i = own.begin; i < own.end; ++i) {
     double w[6] = {0, 0, 0, 0, 0, 0};
     double energy = 0, overlap_sum = 0, overlap_max = 0;
     std::uint32_t contacts = 0;
     for (std::uint32_t e = list.offset[i]; e < list.offset[i + 1]; ++e) {
-      const PairContact pc = record_contact(packed.of(i), packed.of(nb[e]), law.L, law.v_scale, law.k, law.gamma);
+      const std::uint32_t j = nb[e];
+      const PairContact pc = pair_contact(p.sx[i], p.sy[i], p.sz[i], p.dsx[i], p.dsy[i], p.dsz[i], 0.5 * p.diameter[i],
+                                          p.sx[j], p.sy[j], p.sz[j], p.dsx[j], p.dsy[j], p.dsz[j], p.diameter[j], law.L,
+                                          law.v_scale, law.k, law.gamma);
       m->in_contact[e] = pc.touching;
       if (!pc.touching) continue;
       const double h = 0.5 * pc.f_over_r;
@@ -241,15 +243,23 @@ void measure_contacts(const P& packed, const NeighbourList& list, const Law& law
 
 }  // namespace
 
-void compute_contact_forces(const PackedParticles& packed, Particles& p, const NeighbourList& list,
-                            const ContactLaw& law, double L, double dt, ContactMeasurements* measure) {
+void compute_contact_forces(PackedParticles& packed, Particles& p, const NeighbourList& list, const ContactLaw& law,
+                            double L, double dt, ContactMeasurements* measure) {
+  if (list.team != omp_get_num_threads()) {
+    std::fprintf(stderr, "jamdem: internal error: a neighbour list built by %d threads used by %d\n", list.team,
+                 omp_get_num_threads());
+    std::abort();
+  }
   // v_scale: reduced displacement per step -> velocity
   const Law constants{L, L / dt, law.stiffness, law.viscosity};
   // Each thread the blocks of its own particles (whole windows, so whole
-  // blocks). Which thread computes a block changes no bit of it.
+  // blocks), from its own records. Which thread computes a block changes
+  // no bit of it.
+  packed.refresh(p, list);
   const ThreadShare own = thread_share(p.size());
-  for (std::size_t b = own.begin / W; b * W < own.end; ++b) block_forces(packed, list, b, constants, p);
-  if (measure) measure_contacts(packed, list, constants, measure);
+  const double* records = packed.records();
+  for (std::size_t b = own.begin / W; b * W < own.end; ++b) block_forces(records, list, b, own.begin, constants, p);
+  if (measure) measure_contacts(p, list, constants, measure);
 #pragma omp barrier
 }
 

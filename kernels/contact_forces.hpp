@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "kernels/neighbours.hpp"
+#include "kernels/packed_particles.hpp"
 #include "kernels/particles.hpp"
 
 namespace jamdem {
@@ -39,11 +40,13 @@ struct ContactMeasurements {
   void resize(std::size_t particles, std::size_t entries);
 };
 
-// Forces into p.fx, p.fy, p.fz from `packed`, which must hold p's current
-// state. A team function: call it from every thread of a parallel region (or
-// from serial code, for one thread). `measure`, when given, must be sized to
-// the particles and the list's entries.
-void compute_contact_forces(const PackedParticles& packed, Particles& p, const NeighbourList& list,
-                            const ContactLaw& law, double L, double dt, ContactMeasurements* measure = nullptr);
+// Forces into p.fx, p.fy, p.fz, through `packed` (sized for the list by
+// PackedParticles::resize; the pass fills it). A team function, on the team
+// that built `list`: call it from every thread of a parallel region (or from
+// serial code, for one thread); it ends with the team in step.
+// `measure`, when given, must be sized to the particles and the list's
+// entries.
+void compute_contact_forces(PackedParticles& packed, Particles& p, const NeighbourList& list, const ContactLaw& law,
+                            double L, double dt, ContactMeasurements* measure = nullptr);
 
 }  // namespace jamdem

@@ -20,8 +20,7 @@ inline void wrap(double& s, std::int32_t& image) {
 }
 
 template <bool Measure>
-double step(Particles& p, PackedParticles& packed, const NeighbourList& list, double L, double dt, double gamma_b,
-            Velocities* v) {
+double step(Particles& p, const NeighbourList& list, double L, double dt, double gamma_b, Velocities* v) {
   const std::size_t n = p.size();
   const double dt2_over_L = dt * dt / L;
   const double v_scale = L / (2 * dt);
@@ -43,7 +42,6 @@ double step(Particles& p, PackedParticles& packed, const NeighbourList& list, do
   const double* __restrict sx0 = list.sx0.data();
   const double* __restrict sy0 = list.sy0.data();
   const double* __restrict sz0 = list.sz0.data();
-  double* __restrict record = packed.record.data();
   // This thread's own particles (kernels/particles.hpp), as one SIMD loop
   // with its own reductions. The largest displacement does not depend on the
   // order the maxima are taken in (d2 >= 0, never -0); `poison` sums 0 d2,
@@ -68,9 +66,6 @@ double step(Particles& p, PackedParticles& packed, const NeighbourList& list, do
     wrap(z, imz[i]);
     dsx[i] = ux, dsy[i] = uy, dsz[i] = uz;
     sx[i] = x, sy[i] = y, sz[i] = z;
-    double* r = record + PackedParticles::kFields * i;
-    r[PackedParticles::kSx] = x, r[PackedParticles::kSy] = y, r[PackedParticles::kSz] = z;
-    r[PackedParticles::kDsx] = ux, r[PackedParticles::kDsy] = uy, r[PackedParticles::kDsz] = uz;
     const double dx = minimum_image(x - sx0[i]);
     const double dy = minimum_image(y - sy0[i]);
     const double dz = minimum_image(z - sz0[i]);
@@ -83,10 +78,10 @@ double step(Particles& p, PackedParticles& packed, const NeighbourList& list, do
 
 }  // namespace
 
-double integrate(Particles& p, PackedParticles& packed, const NeighbourList& list, double L, double dt,
-                 double background_viscosity, Velocities* velocity) {
-  return velocity ? step<true>(p, packed, list, L, dt, background_viscosity, velocity)
-                  : step<false>(p, packed, list, L, dt, background_viscosity, nullptr);
+double integrate(Particles& p, const NeighbourList& list, double L, double dt, double background_viscosity,
+                 Velocities* velocity) {
+  return velocity ? step<true>(p, list, L, dt, background_viscosity, velocity)
+                  : step<false>(p, list, L, dt, background_viscosity, nullptr);
 }
 
 }  // namespace jamdem

@@ -27,16 +27,17 @@ struct Velocities {
   }
 };
 
-// Advance positions by one step, in p and in `packed` (sized to p). When
-// `velocity` is given (sized to the particles), also store each particle's
-// non-affine velocity v(t). Returns, for the particles of the calling thread, the
-// largest squared reduced displacement since `list` was built (NaN when a
-// position is not finite): the input of the rebuild rule and of blow-up
-// detection, at no extra pass over memory.
+// Advance positions by one step. When `velocity` is given (sized to the
+// particles), also store each particle's non-affine velocity v(t). Returns,
+// for the particles of the calling thread, the largest squared reduced
+// displacement since `list` was built (NaN when a position is not finite):
+// the input of the rebuild rule and of blow-up detection, at no extra pass
+// over memory.
 //
 // A team function: call it from every thread of a parallel region (or from
-// serial code, for one thread). It does not wait for the other threads.
-double integrate(Particles& p, PackedParticles& packed, const NeighbourList& list, double L, double dt,
-                 double background_viscosity, Velocities* velocity = nullptr);
+// serial code, for one thread). Each thread moves its own share; it does not
+// wait for the other threads.
+double integrate(Particles& p, const NeighbourList& list, double L, double dt, double background_viscosity,
+                 Velocities* velocity = nullptr);
 
 }  // namespace jamdem

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <numeric>
 
+#include <omp.h>
+
 namespace jamdem {
 
 double NeighbourList::displacement_margin(double L) const {
@@ -125,9 +127,31 @@ void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, Nei
         list.sliced[list.block_offset[b] + r * W + l] = r < count ? list.neighbour[list.offset[i] + r] : self;
     }
   }
+  // Entries into this thread's record indices, collecting its ghosts in the
+  // order they first appear.
+  const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
+#pragma omp single
+  list.ghosts.assign(team, {});
+  std::vector<std::uint32_t>& ghosts = list.ghosts[static_cast<std::size_t>(omp_get_thread_num())];
+  thread_local std::vector<std::uint32_t> slot;  // particle -> its ghost slot + 1 (0: none yet)
+  slot.assign(n, 0);
+  const std::size_t first_block = own.begin / W, last_block = (own.end + W - 1) / W;
+  for (std::uint32_t e = list.block_offset[first_block]; e < list.block_offset[last_block]; ++e) {
+    const std::uint32_t j = list.sliced[e];
+    if (j >= own.begin && j < own.end) {
+      list.sliced[e] = static_cast<std::uint32_t>(j - own.begin);
+      continue;
+    }
+    if (slot[j] == 0) {
+      ghosts.push_back(j);
+      slot[j] = static_cast<std::uint32_t>(ghosts.size());
+    }
+    list.sliced[e] = static_cast<std::uint32_t>(own.size() + slot[j] - 1);
+  }
 #pragma omp barrier
 #pragma omp single
   {
+    list.team = static_cast<int>(team);
     list.sx0 = p.sx;
     list.sy0 = p.sy;
     list.sz0 = p.sz;

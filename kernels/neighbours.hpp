@@ -36,12 +36,19 @@ struct NeighbourList {
   // [block_offset[b], block_offset[b+1]) of kLanes entries, row k the k-th
   // neighbour of each lane's particle, padded with the particle itself
   // (r = 0 adds nothing). Each particle's sum order is still its list order.
+  // Entries index the records of the thread that owns the block
+  // (kernels/packed_particles.hpp): i - share.begin for a particle i of its
+  // share, share.size() + g for its ghost g.
   static constexpr std::uint32_t kLanes = 8;
   static constexpr std::uint32_t kWindow = kShareWindow;  // a window never straddles two threads' shares
   static constexpr std::uint32_t kNoParticle = ~std::uint32_t{0};
   std::vector<std::uint32_t> lane_particle;
   std::vector<std::uint32_t> block_offset;
   std::vector<std::uint32_t> sliced;
+  // The team the list was built for, and for each of its threads the other
+  // threads' particles that its blocks name (its ghosts).
+  int team = 0;
+  std::vector<std::vector<std::uint32_t>> ghosts;
   AlignedVector<double> sx0, sy0, sz0;   // reduced positions at the build
   double box_at_build = 0;
   double skin = 0;         // absolute skin length
@@ -58,7 +65,8 @@ struct NeighbourList {
 // Systems too small for three cells per axis are listed by brute force. The
 // box must exceed twice the largest interaction range (the caller checks).
 // A team function: call it from every thread of a parallel region (or from
-// serial code, for one thread); it ends with the team in step.
+// serial code, for one thread); it ends with the team in step. The force and
+// integration passes must then run on the same team.
 void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, NeighbourList& list);
 
 }  // namespace jamdem

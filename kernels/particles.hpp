@@ -88,17 +88,19 @@ struct Particles {
   std::vector<AlignedVector<std::int32_t>*> image_arrays() { return {&imx, &imy, &imz}; }
 };
 
-// The particles [begin, end) the calling thread owns in every pass of a step
-// (packing, forces, integration, list build): a contiguous run of whole
-// windows of kShareWindow particles, the same run in each pass while n and the
-// team stay the same (outside a parallel region: all of them). Each core then
-// reads back mostly the data it wrote itself. Where cores are far apart (this
-// project's two vCPUs: a cache line takes ~200 ns to move from one to the
-// other) that decides the speed: handing work out to whichever thread came
-// free made two threads slower than one (bench/README.md, step 14).
+// The particles [begin, end) that the calling thread owns in every pass of
+// a step (list build, force records, forces, integration): a contiguous run
+// of whole windows of kShareWindow particles, the same run in each pass
+// while n and the team stay the same (outside a parallel region: all of
+// them). Each core then works on data it wrote itself. Where cores are far
+// apart (this project's two vCPUs: a cache line takes ~200 ns to move from
+// one to the other) that decides the speed: handing work out to whichever
+// thread came free made two threads slower than one (bench/README.md,
+// step 14).
 constexpr std::size_t kShareWindow = 64;
 struct ThreadShare {
   std::size_t begin, end;
+  std::size_t size() const { return end - begin; }
 };
 inline ThreadShare thread_share(std::size_t n) {
   const std::size_t windows = (n + kShareWindow - 1) / kShareWindow;
@@ -107,33 +109,6 @@ inline ThreadShare thread_share(std::size_t n) {
   const std::size_t first = windows * t / team, last = windows * (t + 1) / team;
   return {std::min(n, first * kShareWindow), std::min(n, last * kShareWindow)};
 }
-
-// Each particle's force-pass inputs packed into one 64-byte record: reduced
-// position, diameter, reduced displacement over the last step, one spare.
-// A neighbour then costs one cache line and one load instead of seven
-// scattered loads (bench/README.md, step 9). A copy of Particles' arrays in
-// the same (memory) order: pack() writes all of it, integrate() the moving
-// part after each step.
-struct PackedParticles {
-  enum Field { kSx, kSy, kSz, kDiameter, kDsx, kDsy, kDsz, kFields = 8 };
-  AlignedVector<double> record;  // particle i: [kFields i, kFields (i + 1))
-
-  // Copy all of p. A team function; it ends with the team in step.
-  void pack(const Particles& p) {
-    const std::size_t n = p.size();
-#pragma omp single
-    record.resize(kFields * n);
-    const ThreadShare own = thread_share(n);
-    for (std::size_t i = own.begin; i < own.end; ++i) {
-      double* r = of(i);
-      r[kSx] = p.sx[i], r[kSy] = p.sy[i], r[kSz] = p.sz[i], r[kDiameter] = p.diameter[i];
-      r[kDsx] = p.dsx[i], r[kDsy] = p.dsy[i], r[kDsz] = p.dsz[i], r[kFields - 1] = 0;
-    }
-#pragma omp barrier
-  }
-  const double* of(std::size_t i) const { return record.data() + kFields * i; }
-  double* of(std::size_t i) { return record.data() + kFields * i; }
-};
 
 // Minimum-image reduced separation: a in [-1/2, 1/2].
 inline double minimum_image(double a) { return a - __builtin_rint(a); }

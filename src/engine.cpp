@@ -63,7 +63,6 @@ void Engine::run(std::int64_t count, bool measure_last) {
   {
     const int team = omp_get_num_threads();
     double moved2 = moved2_;
-    packed_.pack(state_.particles);  // whatever changed the particles since the last run
     for (std::int64_t k = 0; k < count; ++k) {
       const double L = state_.box_length_at(state_.step + k, dt_);
       if (k > 0) {  // every thread combines the same maxima: the same decision
@@ -78,9 +77,12 @@ void Engine::run(std::int64_t count, bool measure_last) {
         failure = f, done = k;
         break;
       }
-      if (list_.builds == 0 || 2 * moved >= list_.displacement_margin(L)) {
+      // A list built by another team (the thread count changed) has the
+      // other team's shares and ghosts: build it again (no bit depends on
+      // when lists are built).
+      if (list_.builds == 0 || list_.team != team || 2 * moved >= list_.displacement_margin(L)) {
         rebuild_neighbours(state_.particles, L, skin_, grid_, list_);
-        packed_.pack(state_.particles);  // in the new (Morton) order
+        packed_.resize(list_, state_.particles.size());  // this team's shares and ghosts
 #pragma omp single
         contacts_.resize(state_.particles.size(), list_.entries());
         moved2 = 0;
@@ -88,7 +90,7 @@ void Engine::run(std::int64_t count, bool measure_last) {
       const bool measure = measure_last && k == count - 1;
       compute_contact_forces(packed_, state_.particles, list_, law_, L, dt_, measure ? &contacts_ : nullptr);
       thread_moved2_[omp_get_thread_num()] =
-          integrate(state_.particles, packed_, list_, L, dt_, background_viscosity_, measure ? &velocity_ : nullptr);
+          integrate(state_.particles, list_, L, dt_, background_viscosity_, measure ? &velocity_ : nullptr);
 #pragma omp barrier
     }
 #pragma omp master

@@ -58,7 +58,7 @@ class Engine {
   double skin_;
   CellGrid grid_;
   NeighbourList list_;
-  PackedParticles packed_;  // the force pass's copy of the particles, repacked by every run
+  PackedParticles packed_;  // the force pass's per-thread records, sized at each list build
   ContactMeasurements contacts_;
   Velocities velocity_;
   double range_;          // largest interaction range, sigma_max + skin

@@ -72,29 +72,43 @@ TEST(ContactForces, MatchBruteForceThroughACompression) {
 }
 
 // The force kernel (AVX-512 where built for it) sums exactly what the scalar
-// pair law gives, entry by entry in list order: the same bits on every build.
+// pair law gives, entry by entry in list order: the same bits on every build
+// and for every team, whose threads read their neighbours across the share
+// boundaries from ghost copies (kernels/packed_particles.hpp).
 TEST(ContactForces, AreTheScalarPairLawSummedInListOrderToTheBit) {
   Packing pk;
   compress_to(pk.engine, pk.st, 0.66, -0.02);  // jammed: most entries are contacts
-  std::size_t rows_of_four = 0, pair_left = 0, odd_rows = 0;  // the kernel's 4-, 2- and 1-row paths must all run
-  const NeighbourList& list = pk.engine.neighbours();
-  for (std::size_t b = 0; b + 1 < list.block_offset.size(); ++b) {
-    const std::uint32_t rows = (list.block_offset[b + 1] - list.block_offset[b]) / NeighbourList::kLanes;
-    rows_of_four += rows >= 4;
-    pair_left += rows % 4 >= 2;
-    odd_rows += rows % 2;
-  }
-  ASSERT_GT(rows_of_four, 0u);
-  ASSERT_GT(pair_left, 0u);
-  ASSERT_GT(odd_rows, 0u);
-  for (int check = 0; check < 5; ++check) {
+  const double skin = pk.engine.neighbours().skin;
+  for (int check = 0; check < 6; ++check) {
+    const int team = 1 + check % 3;
     for (int k = 0; k < 50; ++k) pk.engine.advance(false);
-    Particles p = pk.st.particles;  // in the list's order
-    PackedParticles packed;
-    packed.pack(p);
+    Particles p = pk.st.particles;
     const double L = pk.st.box_length(pk.engine.dt()), dt = pk.engine.dt();
     const ContactLaw& law = pk.engine.law();
-    compute_contact_forces(packed, p, list, law, L, dt);
+    CellGrid grid;
+    NeighbourList list;
+    PackedParticles packed;
+#pragma omp parallel num_threads(team)
+    {
+      rebuild_neighbours(p, L, skin, grid, list);
+      packed.resize(list, p.size());
+      compute_contact_forces(packed, p, list, law, L, dt);
+    }
+    std::size_t rows_of_four = 0, pair_left = 0, odd_rows = 0, ghosts = 0;  // every path of the kernel must run
+    for (std::size_t b = 0; b + 1 < list.block_offset.size(); ++b) {
+      const std::uint32_t rows = (list.block_offset[b + 1] - list.block_offset[b]) / NeighbourList::kLanes;
+      rows_of_four += rows >= 4;
+      pair_left += rows % 4 >= 2;
+      odd_rows += rows % 2;
+    }
+    for (const auto& g : list.ghosts) ghosts += g.size();
+    ASSERT_EQ(list.team, team);
+    ASSERT_GT(rows_of_four, 0u);
+    ASSERT_GT(pair_left, 0u);
+    ASSERT_GT(odd_rows, 0u);
+    if (team > 1) {
+      ASSERT_GT(ghosts, 0u) << "no neighbour across a share boundary was checked";
+    }
     std::size_t touching = 0;
     for (std::size_t i = 0; i < p.size(); ++i) {
       double f[3] = {0, 0, 0};
