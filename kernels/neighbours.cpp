@@ -16,24 +16,16 @@ double NeighbourList::displacement_margin(double L) const {
 
 namespace {
 
-// Is j within the list range of i?
-inline bool within_range(const Particles& p, std::size_t i, std::size_t j, double L, double skin) {
-  const double dx = minimum_image(p.sx[i] - p.sx[j]);
-  const double dy = minimum_image(p.sy[i] - p.sy[j]);
-  const double dz = minimum_image(p.sz[i] - p.sz[j]);
-  const double range = 0.5 * (p.diameter[i] + p.diameter[j]) + skin;
-  return L * L * (dx * dx + dy * dy + dz * dz) < range * range;
-}
-
-// Visit, in a fixed order, every candidate j of particle i.
-template <class Visit>
-void for_each_candidate(const Particles& p, const CellGrid& grid, std::size_t i, Visit&& visit) {
-  const std::size_t n = p.size();
-  if (grid.n < 3) {
-    for (std::size_t j = 0; j < n; ++j)
-      if (j != i) visit(j);
-    return;
-  }
+// The candidates of the particles of particle i's cell, in a fixed order:
+// every particle in the 27 cells around it (all particles when the grid is
+// too small), i included. Particles are sorted by cell, so each cell's are
+// one run of indices, and the particles of a cell share their candidates.
+void gather_candidates(const Particles& p, const CellGrid& grid, std::size_t i, std::vector<std::uint32_t>& out) {
+  out.clear();
+  const auto add_run = [&](std::uint32_t begin, std::uint32_t end) {
+    for (std::uint32_t j = begin; j < end; ++j) out.push_back(j);
+  };
+  if (grid.n < 3) return add_run(0, static_cast<std::uint32_t>(p.size()));
   const int g = grid.n;
   const int cx = grid.cell_of(p.sx[i]), cy = grid.cell_of(p.sy[i]), cz = grid.cell_of(p.sz[i]);
   for (int dz = -1; dz <= 1; ++dz)
@@ -41,9 +33,42 @@ void for_each_candidate(const Particles& p, const CellGrid& grid, std::size_t i,
       for (int dx = -1; dx <= 1; ++dx) {
         const int x = (cx + dx + g) % g, y = (cy + dy + g) % g, z = (cz + dz + g) % g;
         const std::uint32_t r = grid.morton_rank[(static_cast<std::size_t>(z) * g + y) * g + x];
-        for (std::uint32_t j = grid.cell_start[r]; j < grid.cell_start[r + 1]; ++j)
-          if (j != i) visit(j);
+        add_run(grid.cell_start[r], grid.cell_start[r + 1]);
       }
+}
+
+// Append to `found` the candidates j != i within the list range of i,
+// r_ij < sigma_ij + skin: the test for all candidates as one SIMD loop, then
+// a branch-free compaction (a branch per candidate, taken one time in
+// twelve, was most of the build's time).
+void keep_within_range(const Particles& p, std::size_t i, const std::vector<std::uint32_t>& candidates, double L,
+                       double skin, std::vector<std::uint32_t>& found) {
+  thread_local std::vector<std::uint8_t> within;
+  const std::size_t count = candidates.size();
+  within.resize(count);
+  const double* __restrict sx = p.sx.data();
+  const double* __restrict sy = p.sy.data();
+  const double* __restrict sz = p.sz.data();
+  const double* __restrict diameter = p.diameter.data();
+  const std::uint32_t* __restrict c = candidates.data();
+  std::uint8_t* __restrict w = within.data();
+  const double xi = sx[i], yi = sy[i], zi = sz[i], di = diameter[i];
+#pragma omp simd
+  for (std::size_t k = 0; k < count; ++k) {
+    const std::uint32_t j = c[k];
+    const double dx = minimum_image(xi - sx[j]);
+    const double dy = minimum_image(yi - sy[j]);
+    const double dz = minimum_image(zi - sz[j]);
+    const double range = 0.5 * (di + diameter[j]) + skin;
+    w[k] = (L * L * (dx * dx + dy * dy + dz * dz) < range * range) & (j != i);
+  }
+  std::size_t at = found.size();
+  found.resize(at + count);
+  for (std::size_t k = 0; k < count; ++k) {
+    found[at] = c[k];
+    at += w[k];
+  }
+  found.resize(at);
 }
 
 }  // namespace
@@ -70,14 +95,15 @@ void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, Nei
   // (kernels/particles.hpp) into its buffer, then copies it into place once
   // the offsets are known. (Two passes, count then fill, checked every
   // candidate twice.)
-  thread_local std::vector<std::uint32_t> found;
+  thread_local std::vector<std::uint32_t> found, candidates;
   found.clear();
   const ThreadShare own = thread_share(n);
+  std::uint32_t candidates_of = NeighbourList::kNoParticle;  // the cell whose candidates those are
   for (std::size_t i = own.begin; i < own.end; ++i) {
     const std::size_t start = found.size();
-    for_each_candidate(p, grid, i, [&](std::size_t j) {
-      if (within_range(p, i, j, L, skin)) found.push_back(static_cast<std::uint32_t>(j));
-    });
+    const std::uint32_t cell = grid.rank_of(p.sx[i], p.sy[i], p.sz[i]);
+    if (cell != candidates_of) gather_candidates(p, grid, i, candidates), candidates_of = cell;
+    keep_within_range(p, i, candidates, L, skin, found);
     // Neighbours in id order: the force sum then runs over i's contacts in an
     // order fixed by the ids alone, whenever and with whatever skin the list
     // was built (pairs in the skin add exact zeros).
