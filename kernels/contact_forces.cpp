@@ -260,7 +260,6 @@ void compute_contact_forces(PackedParticles& packed, Particles& p, const Neighbo
   const double* records = packed.records();
   for (std::size_t b = own.begin / W; b * W < own.end; ++b) block_forces(records, list, b, own.begin, constants, p);
   if (measure) measure_contacts(p, list, constants, measure);
-#pragma omp barrier
 }
 
 }  // namespace jamdem

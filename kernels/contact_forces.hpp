@@ -43,7 +43,9 @@ struct ContactMeasurements {
 // Forces into p.fx, p.fy, p.fz, through `packed` (sized for the list by
 // PackedParticles::resize; the pass fills it). A team function, on the team
 // that built `list`: call it from every thread of a parallel region (or from
-// serial code, for one thread); it ends with the team in step.
+// serial code, for one thread). Each thread computes its own share and does
+// not wait for the others; none may move the particles before all are done
+// (the pass starts by copying its neighbours from the other shares).
 // `measure`, when given, must be sized to the particles and the list's
 // entries.
 void compute_contact_forces(PackedParticles& packed, Particles& p, const NeighbourList& list, const ContactLaw& law,

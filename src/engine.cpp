@@ -89,9 +89,10 @@ void Engine::run(std::int64_t count, bool measure_last) {
       }
       const bool measure = measure_last && k == count - 1;
       compute_contact_forces(packed_, state_.particles, list_, law_, L, dt_, measure ? &contacts_ : nullptr);
+      step_barrier_.wait(team);
       thread_moved2_[omp_get_thread_num()] =
           integrate(state_.particles, list_, L, dt_, background_viscosity_, measure ? &velocity_ : nullptr);
-#pragma omp barrier
+      step_barrier_.wait(team);
     }
 #pragma omp master
     if (failure == Failure::None) {

@@ -8,13 +8,15 @@
 //   5. step += 1, so L becomes L(t + dt).
 //
 // Steps run in blocks inside one OpenMP parallel region, with two barriers a
-// step (after the forces, after the integration): every thread then takes the
-// same rebuild decision from the same per-thread maxima, and no fork or join
-// is paid per step. Checkpoints are taken only between steps.
+// step (after the forces, after the integration; kernels/team_barrier.hpp):
+// every thread then takes the same rebuild decision from the same per-thread
+// maxima, and no fork or join is paid per step. Checkpoints are taken only
+// between steps.
 #include "kernels/cells.hpp"
 #include "kernels/contact_forces.hpp"
 #include "kernels/integrate.hpp"
 #include "kernels/neighbours.hpp"
+#include "kernels/team_barrier.hpp"
 #include "src/profile.hpp"
 #include "src/state.hpp"
 
@@ -58,6 +60,7 @@ class Engine {
   double skin_;
   CellGrid grid_;
   NeighbourList list_;
+  TeamBarrier step_barrier_;  // the two barriers of a step
   PackedParticles packed_;  // the force pass's per-thread records, sized at each list build
   ContactMeasurements contacts_;
   Velocities velocity_;

@@ -1,0 +1,42 @@
+#pragma once
+// The barrier between the passes of a step. An OpenMP barrier costs a
+// futex system call each time in GCC's libgomp, even for a team of one: 1.2
+// to 1.6 us on this project's host, two a step, 5-10% of a step at N = 1000
+// (bench/README.md, step 17). This one spins on a shared counter, costs
+// nothing for one thread, and yields the core while it waits long (so that a
+// descheduled team-mate on a shared machine gets it back).
+//
+// Ordering: every write a thread made before wait() happens before every
+// read any thread makes after it (the arrivals form a release sequence on
+// `arrived_`, which the last one acquires before it releases `generation_`).
+#include <atomic>
+#include <thread>
+
+namespace jamdem {
+
+class TeamBarrier {
+ public:
+  // Call from every thread of a team of `team` threads.
+  void wait(int team) {
+    if (team == 1) return;
+    const unsigned generation = generation_.load(std::memory_order_acquire);
+    if (arrived_.fetch_add(1, std::memory_order_acq_rel) == team - 1) {
+      arrived_.store(0, std::memory_order_relaxed);
+      generation_.store(generation + 1, std::memory_order_release);
+      return;
+    }
+    for (long spins = 0; generation_.load(std::memory_order_acquire) == generation; ++spins) {
+      if (spins > kSpinsBeforeYield) std::this_thread::yield();
+#if defined(__x86_64__)
+      __builtin_ia32_pause();  // a spin-wait hint: frees the core's shared resources
+#endif
+    }
+  }
+
+ private:
+  static constexpr long kSpinsBeforeYield = 1 << 16;  // some tens of us
+  alignas(64) std::atomic<int> arrived_{0};
+  alignas(64) std::atomic<unsigned> generation_{0};
+};
+
+}  // namespace jamdem
