@@ -95,7 +95,7 @@ struct Listed {
 #pragma omp parallel num_threads(threads)
     {
       rebuild_neighbours(s.st.particles, L, s.profile.numerics.skin * s.profile.scene.mean_diameter, grid, list);
-      packed.resize(list, s.st.particles.size());
+      packed.resize(list);
     }
   }
 };

@@ -209,7 +209,7 @@ void block_forces(const double* records, const NeighbourList& list, std::size_t 
 // (from p, which holds what the records hold).
 void measure_contacts(const Particles& p, const NeighbourList& list, const Law& law, ContactMeasurements* m) {
   const std::uint32_t* __restrict nb = list.neighbour.data();
-  const ThreadShare own = thread_share(p.size());
+  const ThreadShare own = list.own();
   for (std::size_t i = own.begin; i < own.end; ++i) {
     double w[6] = {0, 0, 0, 0, 0, 0};
     double energy = 0, overlap_sum = 0, overlap_max = 0;
@@ -256,9 +256,9 @@ void compute_contact_forces(PackedParticles& packed, Particles& p, const Neighbo
   // blocks), from its own records. Which thread computes a block changes
   // no bit of it.
   packed.refresh(p, list);
-  const ThreadShare own = thread_share(p.size());
+  const ThreadShare own = list.own();
   const double* records = packed.records();
-  for (std::size_t b = own.begin / W; b * W < own.end; ++b) block_forces(records, list, b, own.begin, constants, p);
+  for (std::size_t b = own.first_unit(W); b < own.last_unit(W); ++b) block_forces(records, list, b, own.begin, constants, p);
   if (measure) measure_contacts(p, list, constants, measure);
 }
 

@@ -21,7 +21,6 @@ inline void wrap(double& s, std::int32_t& image) {
 
 template <bool Measure>
 double step(Particles& p, const NeighbourList& list, double L, double dt, double gamma_b, Velocities* v) {
-  const std::size_t n = p.size();
   const double dt2_over_L = dt * dt / L;
   const double v_scale = L / (2 * dt);
   double max2 = 0;
@@ -46,7 +45,7 @@ double step(Particles& p, const NeighbourList& list, double L, double dt, double
   // with its own reductions. The largest displacement does not depend on the
   // order the maxima are taken in (d2 >= 0, never -0); `poison` sums 0 d2,
   // which is 0 unless some d2 is not finite, in any order.
-  const ThreadShare own = thread_share(n);
+  const ThreadShare own = list.own();
 #pragma omp simd reduction(max : max2) reduction(+ : poison)
   for (std::size_t i = own.begin; i < own.end; ++i) {
     const double a = 0.5 * gamma_b * dt * inv_mass[i];

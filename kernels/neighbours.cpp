@@ -71,9 +71,37 @@ void keep_within_range(const Particles& p, std::size_t i, const std::vector<std:
   found.resize(at);
 }
 
+// Share boundaries for `team` threads over n particles in whole windows:
+// equal, or in proportion to the speeds the old shares and `busy` measured.
+std::vector<std::size_t> split(std::size_t n, std::size_t team, const NeighbourList& old, const std::vector<double>* busy) {
+  constexpr std::size_t kWindow = NeighbourList::kWindow;
+  const std::size_t windows = (n + kWindow - 1) / kWindow;
+  std::vector<double> speed(team, 1.0);
+  if (busy && old.team == static_cast<int>(team) && old.share.back() == n && busy->size() >= team)
+    for (std::size_t t = 0; t < team; ++t)
+      if ((*busy)[t] > 0 && old.share[t + 1] > old.share[t])
+        speed[t] = static_cast<double>(old.share[t + 1] - old.share[t]) / (*busy)[t];
+  double total = 0;
+  for (double v : speed) total += v;
+  std::vector<std::size_t> share(team + 1, n);
+  share[0] = 0;
+  double sum = 0;
+  std::size_t last = 0;  // the previous boundary, in windows
+  for (std::size_t t = 1; t < team; ++t) {
+    sum += speed[t - 1];
+    std::size_t w = static_cast<std::size_t>(std::llround(sum / total * static_cast<double>(windows)));
+    if (windows >= team) w = std::clamp(w, last + 1, windows - (team - t));  // one window each at least
+    share[t] = std::min(n, w * kWindow);
+    last = w;
+  }
+  return share;
+}
+
 }  // namespace
 
-void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, NeighbourList& list) {
+void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, NeighbourList& list,
+                        const std::vector<double>* busy) {
+  const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
   // The caller's threads have all read the list's margin before the single
   // below rewrites the list, and read p's size only after it has reordered p:
   // a thread reading a vector in the middle of its swap got a torn size and
@@ -89,15 +117,16 @@ void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, Nei
     p.permute(morton_order(p, grid));
     fill_cell_starts(p, grid);
     list.offset.assign(p.size() + 1, 0);
+    list.share = split(p.size(), team, list, busy);
   }
   const std::size_t n = p.size();
   // One pass over the candidates: each thread lists its own particles
-  // (kernels/particles.hpp) into its buffer, then copies it into place once
+  // (its share) into its buffer, then copies it into place once
   // the offsets are known. (Two passes, count then fill, checked every
   // candidate twice.)
   thread_local std::vector<std::uint32_t> found, candidates;
   found.clear();
-  const ThreadShare own = thread_share(n);
+  const ThreadShare own = list.own();
   std::uint32_t candidates_of = NeighbourList::kNoParticle;  // the cell whose candidates those are
   for (std::size_t i = own.begin; i < own.end; ++i) {
     const std::size_t start = found.size();
@@ -127,7 +156,7 @@ void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, Nei
     list.lane_particle.assign(blocks * W, NeighbourList::kNoParticle);
     list.block_offset.assign(blocks + 1, 0);
   }
-  for (std::size_t w = own.begin / kWindow; w * kWindow < own.end; ++w) {
+  for (std::size_t w = own.first_unit(kWindow); w < own.last_unit(kWindow); ++w) {
     const std::size_t first = w * kWindow, last = std::min(n, first + kWindow);
     std::uint32_t* lanes = list.lane_particle.data() + first;
     std::iota(lanes, lanes + (last - first), static_cast<std::uint32_t>(first));
@@ -142,7 +171,7 @@ void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, Nei
     std::partial_sum(list.block_offset.begin(), list.block_offset.end(), list.block_offset.begin());
     list.sliced.resize(list.block_offset[blocks]);
   }
-  for (std::size_t b = own.begin / W; b * W < own.end; ++b) {
+  for (std::size_t b = own.first_unit(W); b < own.last_unit(W); ++b) {
     const std::uint32_t rows = (list.block_offset[b + 1] - list.block_offset[b]) / W;
     const std::uint32_t first = list.lane_particle[b * W];  // always a particle
     for (std::uint32_t l = 0; l < W; ++l) {
@@ -155,13 +184,12 @@ void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, Nei
   }
   // Entries into this thread's record indices, collecting its ghosts in the
   // order they first appear.
-  const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
 #pragma omp single
   list.ghosts.assign(team, {});
   std::vector<std::uint32_t>& ghosts = list.ghosts[static_cast<std::size_t>(omp_get_thread_num())];
   thread_local std::vector<std::uint32_t> slot;  // particle -> its ghost slot + 1 (0: none yet)
   slot.assign(n, 0);
-  const std::size_t first_block = own.begin / W, last_block = (own.end + W - 1) / W;
+  const std::size_t first_block = own.first_unit(W), last_block = own.last_unit(W);
   for (std::uint32_t e = list.block_offset[first_block]; e < list.block_offset[last_block]; ++e) {
     const std::uint32_t j = list.sliced[e];
     if (j >= own.begin && j < own.end) {

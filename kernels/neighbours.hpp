@@ -17,6 +17,8 @@
 // whose worst case is the largest sigma under compression (lambda < 1) and
 // the smallest under expansion. So the list stays exact until 2 D exceeds
 // that margin; compression eats the skin at a rate sigma_max |d lambda|.
+#include <omp.h>
+
 #include <cstdint>
 #include <vector>
 
@@ -40,15 +42,27 @@ struct NeighbourList {
   // (kernels/packed_particles.hpp): i - share.begin for a particle i of its
   // share, share.size() + g for its ghost g.
   static constexpr std::uint32_t kLanes = 8;
-  static constexpr std::uint32_t kWindow = kShareWindow;  // a window never straddles two threads' shares
+  static constexpr std::uint32_t kWindow = 64;
   static constexpr std::uint32_t kNoParticle = ~std::uint32_t{0};
   std::vector<std::uint32_t> lane_particle;
   std::vector<std::uint32_t> block_offset;
   std::vector<std::uint32_t> sliced;
-  // The team the list was built for, and for each of its threads the other
-  // threads' particles that its blocks name (its ghosts).
+  // The team the list was built for; each thread's share of the particles,
+  // thread t owning [share[t], share[t + 1]), a run of whole windows; and
+  // for each thread the other threads' particles its blocks name (its
+  // ghosts). Every pass of a step works on the thread's share: each core
+  // then works on data it wrote itself. Where cores are far apart (this
+  // project's two vCPUs: a cache line takes ~200 ns to move from one to the
+  // other) that decides the speed: handing work out to whichever thread came
+  // free made two threads slower than one (bench/README.md, step 14).
   int team = 0;
+  std::vector<std::size_t> share;
   std::vector<std::vector<std::uint32_t>> ghosts;
+  // The calling thread's share.
+  ThreadShare own() const {
+    const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+    return {share[t], share[t + 1]};
+  }
   AlignedVector<double> sx0, sy0, sz0;   // reduced positions at the build
   double box_at_build = 0;
   double skin = 0;         // absolute skin length
@@ -67,6 +81,13 @@ struct NeighbourList {
 // A team function: call it from every thread of a parallel region (or from
 // serial code, for one thread); it ends with the team in step. The force and
 // integration passes must then run on the same team.
-void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, NeighbourList& list);
+//
+// The shares are equal, unless `busy` gives each thread's compute time since
+// the last build by the same team: then each thread's new share is in
+// proportion to its measured speed (its old share over its busy time), so
+// that a slower core gets fewer particles (bench/README.md, step 18). Which
+// thread computes a particle changes no bit of any result.
+void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, NeighbourList& list,
+                        const std::vector<double>* busy = nullptr);
 
 }  // namespace jamdem

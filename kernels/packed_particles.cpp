@@ -2,17 +2,17 @@
 
 namespace jamdem {
 
-void PackedParticles::resize(const NeighbourList& list, std::size_t particles) {
+void PackedParticles::resize(const NeighbourList& list) {
   const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
 #pragma omp single
   local.resize(static_cast<std::size_t>(omp_get_num_threads()));
-  local[t].resize(kFields * (thread_share(particles).size() + list.ghosts[t].size()));
+  local[t].resize(kFields * (list.own().size() + list.ghosts[t].size()));
 #pragma omp barrier
 }
 
 void PackedParticles::refresh(const Particles& p, const NeighbourList& list) {
   const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
-  const ThreadShare own = thread_share(p.size());
+  const ThreadShare own = list.own();
   const std::vector<std::uint32_t>& ghosts = list.ghosts[t];
   double* __restrict r = local[t].data();
   const auto copy = [&](std::size_t i, double* to) {

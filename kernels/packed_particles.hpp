@@ -26,7 +26,7 @@ struct PackedParticles {
 
   // Size each thread's records for `list`, which this team built. A team
   // function; it ends with the team in step.
-  void resize(const NeighbourList& list, std::size_t particles);
+  void resize(const NeighbourList& list);
   // Copy the calling thread's share and ghosts from p into its records.
   // Reads p's arrays, writes only the thread's own records: no barrier.
   void refresh(const Particles& p, const NeighbourList& list);

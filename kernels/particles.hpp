@@ -10,9 +10,6 @@
 //
 // The arrays are permuted into Morton order at neighbour rebuilds; `id` is the
 // stable particle id, and everything written to disk is in id order.
-#include <omp.h>
-
-#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <new>
@@ -88,27 +85,15 @@ struct Particles {
   std::vector<AlignedVector<std::int32_t>*> image_arrays() { return {&imx, &imy, &imz}; }
 };
 
-// The particles [begin, end) that the calling thread owns in every pass of
-// a step (list build, force records, forces, integration): a contiguous run
-// of whole windows of kShareWindow particles, the same run in each pass
-// while n and the team stay the same (outside a parallel region: all of
-// them). Each core then works on data it wrote itself. Where cores are far
-// apart (this project's two vCPUs: a cache line takes ~200 ns to move from
-// one to the other) that decides the speed: handing work out to whichever
-// thread came free made two threads slower than one (bench/README.md,
-// step 14).
-constexpr std::size_t kShareWindow = 64;
+// A run of particles [begin, end), as a thread's share of them. It begins
+// on a window boundary, or is empty and begins at the end of all particles.
 struct ThreadShare {
   std::size_t begin, end;
   std::size_t size() const { return end - begin; }
+  // Its blocks (or windows) of `unit` particles, a divisor of the window: [first, last).
+  std::size_t first_unit(std::size_t unit) const { return (begin + unit - 1) / unit; }
+  std::size_t last_unit(std::size_t unit) const { return (end + unit - 1) / unit; }
 };
-inline ThreadShare thread_share(std::size_t n) {
-  const std::size_t windows = (n + kShareWindow - 1) / kShareWindow;
-  const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
-  const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
-  const std::size_t first = windows * t / team, last = windows * (t + 1) / team;
-  return {std::min(n, first * kShareWindow), std::min(n, last * kShareWindow)};
-}
 
 // Minimum-image reduced separation: a in [-1/2, 1/2].
 inline double minimum_image(double a) { return a - __builtin_rint(a); }

@@ -57,6 +57,7 @@ enum class Failure { None, BlowUp, BoxTooSmall };
 
 void Engine::run(std::int64_t count, bool measure_last) {
   thread_moved2_.assign(static_cast<std::size_t>(omp_get_max_threads()), 0.0);
+  thread_busy_.resize(thread_moved2_.size());
   Failure failure = Failure::None;
   std::int64_t done = 0;
 #pragma omp parallel
@@ -81,17 +82,24 @@ void Engine::run(std::int64_t count, bool measure_last) {
       // other team's shares and ghosts: build it again (no bit depends on
       // when lists are built).
       if (list_.builds == 0 || list_.team != team || 2 * moved >= list_.displacement_margin(L)) {
-        rebuild_neighbours(state_.particles, L, skin_, grid_, list_);
-        packed_.resize(list_, state_.particles.size());  // this team's shares and ghosts
+        rebuild_neighbours(state_.particles, L, skin_, grid_, list_, &thread_busy_);
+        thread_busy_[static_cast<std::size_t>(omp_get_thread_num())] = 0;
+        packed_.resize(list_);  // this team's shares and ghosts
 #pragma omp single
         contacts_.resize(state_.particles.size(), list_.entries());
         moved2 = 0;
       }
       const bool measure = measure_last && k == count - 1;
+      const double start = omp_get_wtime();
       compute_contact_forces(packed_, state_.particles, list_, law_, L, dt_, measure ? &contacts_ : nullptr);
+      const double forces_done = omp_get_wtime();
       step_barrier_.wait(team);
+      const double integration_start = omp_get_wtime();
       thread_moved2_[omp_get_thread_num()] =
           integrate(state_.particles, list_, L, dt_, background_viscosity_, measure ? &velocity_ : nullptr);
+      // this thread's compute time, waits left out: the measure of its speed
+      thread_busy_[static_cast<std::size_t>(omp_get_thread_num())] +=
+          (forces_done - start) + (omp_get_wtime() - integration_start);
       step_barrier_.wait(team);
     }
 #pragma omp master

@@ -67,6 +67,7 @@ class Engine {
   double range_;          // largest interaction range, sigma_max + skin
   double moved2_ = 0;     // largest squared reduced displacement since the build
   std::vector<double> thread_moved2_;
+  std::vector<double> thread_busy_;  // each thread's compute seconds since the last list build (its speed)
 };
 
 }  // namespace jamdem

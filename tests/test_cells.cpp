@@ -4,6 +4,7 @@
 #include <algorithm>
 
 #include "kernels/cells.hpp"
+#include "kernels/neighbours.hpp"
 #include "src/prepare.hpp"
 #include "tests/support.hpp"
 
@@ -49,6 +50,36 @@ TEST(Morton, ReorderSortsByCellThenIdAndKeepsEveryParticle) {
   // The order is a function of positions and ids: reordering again changes nothing.
   std::vector<std::uint32_t> again = morton_order(p, g);
   for (std::uint32_t k = 0; k < again.size(); ++k) EXPECT_EQ(again[k], k);
+}
+
+// Shares of the particles among a team: whole windows, equal at first, then
+// in proportion to each thread's measured speed; every particle in exactly
+// one share; and a team larger than the windows leaves threads empty.
+TEST(Shares, FollowTheThreadsMeasuredSpeedsInWholeWindows) {
+  const Profile profile = reduced_profile({"scene.particles=2000"});
+  State st = prepare(profile);
+  const double L = st.box_length(profile.dt());
+  CellGrid grid;
+  NeighbourList list;
+  const auto build = [&](int team, const std::vector<double>* busy) {
+#pragma omp parallel num_threads(team)
+    rebuild_neighbours(st.particles, L, 0.1, grid, list, busy);
+  };
+  const std::size_t n = st.particles.size(), window = NeighbourList::kWindow;
+  build(2, nullptr);
+  ASSERT_EQ(list.share, (std::vector<std::size_t>{0, 1024, n}));  // 32 windows: 16 each
+  const std::vector<double> busy{1.0, 3.0};                          // thread 1 three times slower
+  build(2, &busy);
+  ASSERT_EQ(list.share.size(), 3u);
+  EXPECT_EQ(list.share[1] % window, 0u);
+  EXPECT_NEAR(static_cast<double>(list.share[1]) / n, 0.75, 0.02);
+  build(3, &busy);  // another team: equal again (busy is of the old team)
+  EXPECT_EQ(list.share, (std::vector<std::size_t>{0, 704, 1344, n}));  // 32 windows: 11, 10, 11
+  st.particles.resize(100);  // two windows for three threads
+  build(3, nullptr);
+  EXPECT_EQ(list.share.front(), 0u);
+  EXPECT_EQ(list.share.back(), 100u);
+  EXPECT_TRUE(std::is_sorted(list.share.begin(), list.share.end()));
 }
 
 }  // namespace

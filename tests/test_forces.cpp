@@ -91,7 +91,7 @@ TEST(ContactForces, AreTheScalarPairLawSummedInListOrderToTheBit) {
 #pragma omp parallel num_threads(team)
     {
       rebuild_neighbours(p, L, skin, grid, list);
-      packed.resize(list, p.size());
+      packed.resize(list);
       compute_contact_forces(packed, p, list, law, L, dt);
     }
     std::size_t rows_of_four = 0, pair_left = 0, odd_rows = 0, ghosts = 0;  // every path of the kernel must run
