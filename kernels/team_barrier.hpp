@@ -3,13 +3,20 @@
 // futex system call each time in GCC's libgomp, even for a team of one: 1.2
 // to 1.6 us on this project's host, two a step, 5-10% of a step at N = 1000
 // (bench/README.md, step 17). This one spins on a shared counter, costs
-// nothing for one thread, and yields the core while it waits long (so that a
-// descheduled team-mate on a shared machine gets it back).
+// nothing for one thread, and yields the core once it has waited longer than
+// a step's usual imbalance (some tens of us), at once where the team has
+// more threads than the machine has cores or OMP_WAIT_POLICY is passive:
+// there a descheduled team-mate needs the core (ctest -j2 runs tests of
+// three threads side by side on two cores).
 //
 // Ordering: every write a thread made before wait() happens before every
 // read any thread makes after it (the arrivals form a release sequence on
 // `arrived_`, which the last one acquires before it releases `generation_`).
+#include <omp.h>
+
 #include <atomic>
+#include <cstdlib>
+#include <string_view>
 #include <thread>
 
 namespace jamdem {
@@ -19,6 +26,12 @@ class TeamBarrier {
   // Call from every thread of a team of `team` threads.
   void wait(int team) {
     if (team == 1) return;
+    static const bool passive = [] {
+      const char* policy = std::getenv("OMP_WAIT_POLICY");
+      return policy && (std::string_view(policy) == "passive" || std::string_view(policy) == "PASSIVE");
+    }();
+    static const int cores = omp_get_num_procs();  // a system call in libgomp: once
+    const long spins_before_yield = passive || team > cores ? 0 : kSpinsBeforeYield;
     const unsigned generation = generation_.load(std::memory_order_acquire);
     if (arrived_.fetch_add(1, std::memory_order_acq_rel) == team - 1) {
       arrived_.store(0, std::memory_order_relaxed);
@@ -26,7 +39,7 @@ class TeamBarrier {
       return;
     }
     for (long spins = 0; generation_.load(std::memory_order_acquire) == generation; ++spins) {
-      if (spins > kSpinsBeforeYield) std::this_thread::yield();
+      if (spins >= spins_before_yield) std::this_thread::yield();
 #if defined(__x86_64__)
       __builtin_ia32_pause();  // a spin-wait hint: frees the core's shared resources
 #endif
@@ -34,7 +47,7 @@ class TeamBarrier {
   }
 
  private:
-  static constexpr long kSpinsBeforeYield = 1 << 16;  // some tens of us
+  static constexpr long kSpinsBeforeYield = 1024;  // ~90 us here (a pause is ~90 ns on Zen 5)
   alignas(64) std::atomic<int> arrived_{0};
   alignas(64) std::atomic<unsigned> generation_{0};
 };
