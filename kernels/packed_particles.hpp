@@ -5,13 +5,15 @@
 // scattered loads (bench/README.md, step 9).
 //
 // Each thread has its own record array: first the particles of its share
-// (kernels/particles.hpp), in memory order, then "ghosts", the other
+// (NeighbourList::share), in memory order, then "ghosts", the other
 // threads' particles that its lists name (NeighbourList::ghosts). Each force
 // pass first copies all of them afresh from the particle arrays, so the
 // force loop reads only lines its own core has just written and no other
 // core touches: on this project's host, two threads reading one shared
 // array, which the integration had rewritten, ran the force loop at half
-// speed (bench/README.md, step 15). It is the ghost-atom exchange of a
+// speed; copying the ghosts from their owners' records was as slow, and
+// letting the integration write the share's records made two threads 5-9%
+// slower (bench/README.md, step 15). It is the ghost-atom exchange of a
 // domain-decomposed MPI code, done by plain copies.
 #include <vector>
 
