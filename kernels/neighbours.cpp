@@ -39,8 +39,8 @@ void gather_candidates(const Particles& p, const CellGrid& grid, std::size_t i, 
 
 // Append to `found` the candidates j != i within the list range of i,
 // r_ij < sigma_ij + skin: the test for all candidates as one SIMD loop, then
-// a branch-free compaction (a branch per candidate, taken one time in
-// twelve, was most of the build's time).
+// a branch-free compaction (the scalar test, with a branch per candidate
+// taken about one time in twelve, was slower: bench/README.md, step 16).
 void keep_within_range(const Particles& p, std::size_t i, const std::vector<std::uint32_t>& candidates, double L,
                        double skin, std::vector<std::uint32_t>& found) {
   thread_local std::vector<std::uint8_t> within;
