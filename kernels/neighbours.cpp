@@ -187,8 +187,8 @@ void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, Nei
 #pragma omp single
   list.ghosts.assign(team, {});
   std::vector<std::uint32_t>& ghosts = list.ghosts[static_cast<std::size_t>(omp_get_thread_num())];
-  thread_local std::vector<std::uint32_t> slot;  // particle -> its ghost slot + 1 (0: none yet)
-  slot.assign(n, 0);
+  thread_local std::vector<std::uint32_t> slot;  // particle -> its ghost slot + 1 (0: none yet); zero between builds
+  slot.resize(n);
   const std::size_t first_block = own.first_unit(W), last_block = own.last_unit(W);
   for (std::uint32_t e = list.block_offset[first_block]; e < list.block_offset[last_block]; ++e) {
     const std::uint32_t j = list.sliced[e];
@@ -202,6 +202,7 @@ void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, Nei
     }
     list.sliced[e] = static_cast<std::uint32_t>(own.size() + slot[j] - 1);
   }
+  for (std::uint32_t j : ghosts) slot[j] = 0;  // (zeroing all n entries was O(n) per thread)
 #pragma omp barrier
 #pragma omp single
   {

@@ -27,6 +27,16 @@
 
 namespace jamdem {
 
+// A run of particles [begin, end), as a thread's share of them. It begins
+// on a window boundary, or is empty and begins at the end of all particles.
+struct ThreadShare {
+  std::size_t begin, end;
+  std::size_t size() const { return end - begin; }
+  // Its blocks (or windows) of `unit` particles, a divisor of the window: [first, last).
+  std::size_t first_unit(std::size_t unit) const { return (begin + unit - 1) / unit; }
+  std::size_t last_unit(std::size_t unit) const { return (end + unit - 1) / unit; }
+};
+
 struct NeighbourList {
   std::vector<std::uint32_t> offset;     // particle i's neighbours: [offset[i], offset[i+1])
   std::vector<std::uint32_t> neighbour;  // neighbour indices (current particle order)

@@ -85,16 +85,6 @@ struct Particles {
   std::vector<AlignedVector<std::int32_t>*> image_arrays() { return {&imx, &imy, &imz}; }
 };
 
-// A run of particles [begin, end), as a thread's share of them. It begins
-// on a window boundary, or is empty and begins at the end of all particles.
-struct ThreadShare {
-  std::size_t begin, end;
-  std::size_t size() const { return end - begin; }
-  // Its blocks (or windows) of `unit` particles, a divisor of the window: [first, last).
-  std::size_t first_unit(std::size_t unit) const { return (begin + unit - 1) / unit; }
-  std::size_t last_unit(std::size_t unit) const { return (end + unit - 1) / unit; }
-};
-
 // Minimum-image reduced separation: a in [-1/2, 1/2].
 inline double minimum_image(double a) { return a - __builtin_rint(a); }
 
