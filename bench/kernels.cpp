@@ -95,7 +95,7 @@ struct Listed {
 #pragma omp parallel num_threads(threads)
     {
       rebuild_neighbours(s.st.particles, L, s.profile.numerics.skin * s.profile.scene.mean_diameter, grid, list);
-      packed.resize(list);
+      packed.resize(s.st.particles, list, 0);
     }
   }
 };
@@ -142,7 +142,7 @@ void BM_ContactForces(benchmark::State& state) {
   Listed l(s, threads);
   for (auto _ : state) {
 #pragma omp parallel num_threads(threads)
-    compute_contact_forces(l.packed, s.st.particles, l.list, s.engine.law(), L, s.engine.dt());
+    compute_contact_forces(l.packed, s.st.particles, l.list, 0, s.engine.law(), L, s.engine.dt());
   }
   per_particle(state, s.st.particles.size());
 }
@@ -154,7 +154,7 @@ void BM_Integrate(benchmark::State& state) {
   Listed l(s, threads);
   for (auto _ : state) {
 #pragma omp parallel num_threads(threads)
-    integrate(s.st.particles, l.list, L, s.engine.dt(), s.profile.scene.material.background_viscosity);
+    integrate(s.st.particles, l.list, l.packed, 1, L, s.engine.dt(), s.profile.scene.material.background_viscosity);
   }
   per_particle(state, s.st.particles.size());
 }

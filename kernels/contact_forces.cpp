@@ -243,8 +243,8 @@ void measure_contacts(const Particles& p, const NeighbourList& list, const Law& 
 
 }  // namespace
 
-void compute_contact_forces(PackedParticles& packed, Particles& p, const NeighbourList& list, const ContactLaw& law,
-                            double L, double dt, ContactMeasurements* measure) {
+void compute_contact_forces(PackedParticles& packed, Particles& p, const NeighbourList& list, int buffer,
+                            const ContactLaw& law, double L, double dt, ContactMeasurements* measure) {
   if (list.team != omp_get_num_threads()) {
     std::fprintf(stderr, "jamdem: internal error: a neighbour list built by %d threads used by %d\n", list.team,
                  omp_get_num_threads());
@@ -255,7 +255,7 @@ void compute_contact_forces(PackedParticles& packed, Particles& p, const Neighbo
   // Each thread the blocks of its own particles (whole windows, so whole
   // blocks), from its own records. Which thread computes a block changes
   // no bit of it.
-  packed.refresh(p, list);
+  packed.refresh(p, list, buffer);
   const ThreadShare own = list.own();
   const double* records = packed.records();
   for (std::size_t b = own.first_unit(W); b < own.last_unit(W); ++b) block_forces(records, list, b, own.begin, constants, p);

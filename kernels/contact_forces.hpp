@@ -41,14 +41,14 @@ struct ContactMeasurements {
 };
 
 // Forces into p.fx, p.fy, p.fz, through `packed` (sized for the list by
-// PackedParticles::resize; the pass fills it). A team function, on the team
-// that built `list`: call it from every thread of a parallel region (or from
-// serial code, for one thread). Each thread computes its own share and does
-// not wait for the others; none may move the particles before all are done
-// (the pass starts by copying its neighbours from the other shares).
-// `measure`, when given, must be sized to the particles and the list's
-// entries.
-void compute_contact_forces(PackedParticles& packed, Particles& p, const NeighbourList& list, const ContactLaw& law,
-                            double L, double dt, ContactMeasurements* measure = nullptr);
+// PackedParticles::resize; the pass fills it, its ghosts from published
+// buffer `buffer`). A team function, on the team that built `list`: call it
+// from every thread of a parallel region (or from serial code, for one
+// thread). Each thread computes its own share and does not wait for the
+// others. `measure`, when given, must be sized to the particles and the
+// list's entries; that pass reads the other shares' particle arrays, so
+// none may move its particles before all are done.
+void compute_contact_forces(PackedParticles& packed, Particles& p, const NeighbourList& list, int buffer,
+                            const ContactLaw& law, double L, double dt, ContactMeasurements* measure = nullptr);
 
 }  // namespace jamdem

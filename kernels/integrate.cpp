@@ -20,7 +20,8 @@ inline void wrap(double& s, std::int32_t& image) {
 }
 
 template <bool Measure>
-double step(Particles& p, const NeighbourList& list, double L, double dt, double gamma_b, Velocities* v) {
+double step(Particles& p, const NeighbourList& list, PackedParticles& packed, int buffer, double L, double dt,
+            double gamma_b, Velocities* v) {
   const double dt2_over_L = dt * dt / L;
   const double v_scale = L / (2 * dt);
   double max2 = 0;
@@ -72,15 +73,22 @@ double step(Particles& p, const NeighbourList& list, double L, double dt, double
     poison += 0.0 * d2;
     max2 = std::max(max2, d2);
   }
+  // Then its exports' new records, for the other threads' next force pass.
+  const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+  const std::vector<std::uint32_t>& exports = packed.exports[t];
+  double* published = packed.published[buffer].data() + PackedParticles::kFields * packed.export_begin[t];
+  for (std::size_t e = 0; e < exports.size(); ++e)
+    PackedParticles::publish(p, exports[e], published + PackedParticles::kFields * e);
+  PackedParticles::publish_done();
   return poison == 0 ? max2 : std::numeric_limits<double>::quiet_NaN();
 }
 
 }  // namespace
 
-double integrate(Particles& p, const NeighbourList& list, double L, double dt, double background_viscosity,
-                 Velocities* velocity) {
-  return velocity ? step<true>(p, list, L, dt, background_viscosity, velocity)
-                  : step<false>(p, list, L, dt, background_viscosity, nullptr);
+double integrate(Particles& p, const NeighbourList& list, PackedParticles& packed, int buffer, double L, double dt,
+                 double background_viscosity, Velocities* velocity) {
+  return velocity ? step<true>(p, list, packed, buffer, L, dt, background_viscosity, velocity)
+                  : step<false>(p, list, packed, buffer, L, dt, background_viscosity, nullptr);
 }
 
 }  // namespace jamdem

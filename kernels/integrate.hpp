@@ -13,6 +13,7 @@
 // The affine step (SPEC 4.4) is then only L <- L exp(edot dt), done by the
 // caller: reduced positions do not change under it.
 #include "kernels/neighbours.hpp"
+#include "kernels/packed_particles.hpp"
 #include "kernels/particles.hpp"
 
 namespace jamdem {
@@ -34,10 +35,13 @@ struct Velocities {
 // the input of the rebuild rule and of blow-up detection, at no extra pass
 // over memory.
 //
+// Each thread also publishes the new records of its exports into `packed`'s
+// buffer `buffer`, the one the next step's force pass reads.
+//
 // A team function: call it from every thread of a parallel region (or from
 // serial code, for one thread). Each thread moves its own share; it does not
 // wait for the other threads.
-double integrate(Particles& p, const NeighbourList& list, double L, double dt, double background_viscosity,
-                 Velocities* velocity = nullptr);
+double integrate(Particles& p, const NeighbourList& list, PackedParticles& packed, int buffer, double L, double dt,
+                 double background_viscosity, Velocities* velocity = nullptr);
 
 }  // namespace jamdem

@@ -7,15 +7,25 @@
 // Each thread has its own record array: first the particles of its share
 // (NeighbourList::share), in memory order, then "ghosts", the other
 // threads' particles that its lists name (NeighbourList::ghosts). Each force
-// pass first copies all of them afresh from the particle arrays, so the
-// force loop reads only lines its own core has just written and no other
-// core touches: on this project's host, two threads reading one shared
-// array, which the integration had rewritten, ran the force loop at half
-// speed; copying the ghosts from their owners' records was as slow, and
-// letting the integration write the share's records made two threads 5-9%
-// slower (bench/README.md, step 15). It is the ghost-atom exchange of a
+// pass first copies them afresh: its share from the particle arrays, which
+// only this thread writes, and its ghosts from the records their owners
+// published. On this project's host, two threads reading one shared array
+// which the integration had rewritten ran the force loop at half speed
+// (bench/README.md, step 15). It is the ghost-atom exchange of a
 // domain-decomposed MPI code, done by plain copies.
+//
+// Publishing: each thread's exports (its particles that other threads'
+// lists name) are written by its integration into a compact record buffer,
+// one line each. No other core then reads a line of the particle arrays, and
+// the integration rewrites none that another core holds (bench/README.md,
+// step 19). There are two buffers, one per step parity: the force pass of
+// step n reads buffer n % 2 while a thread that is ahead already integrates
+// step n and publishes into the other, so a step needs one barrier, not two.
 #include <vector>
+
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 #include "kernels/neighbours.hpp"
 #include "kernels/particles.hpp"
@@ -25,15 +35,51 @@ namespace jamdem {
 struct PackedParticles {
   enum Field { kSx, kSy, kSz, kDiameter, kDsx, kDsy, kDsz, kFields = 8 };
   std::vector<AlignedVector<double>> local;  // thread t's records: its share, then its ghosts
+  std::vector<std::vector<std::uint32_t>> exports;  // thread t's particles that others' lists name, ascending
+  std::vector<std::size_t> export_begin;   // thread t publishes records [export_begin[t], export_begin[t + 1])
+  std::vector<std::vector<std::uint32_t>> ghost_record;  // thread t's ghost g is published record ghost_record[t][g]
+  AlignedVector<double> published[2];      // the exports' records, by step parity
+  std::vector<std::uint32_t> record_of;    // an exported particle's published record
 
-  // Size each thread's records for `list`, which this team built. A team
-  // function; it ends with the team in step.
-  void resize(const NeighbourList& list);
-  // Copy the calling thread's share and ghosts from p into its records.
-  // Reads p's arrays, writes only the thread's own records: no barrier.
-  void refresh(const Particles& p, const NeighbourList& list);
+  // Size each thread's records for `list`, which this team built, find its
+  // exports and publish them from p into buffer `buffer`, the one the next
+  // force pass reads. A team function: when it returns, every thread's
+  // exports are published.
+  void resize(const Particles& p, const NeighbourList& list, int buffer);
+  // Copy the calling thread's share from p and its ghosts from buffer
+  // `buffer` into its records. Writes only the thread's own records.
+  void refresh(const Particles& p, const NeighbourList& list, int buffer);
   // The calling thread's records, indexed as its sliced list entries are.
   const double* records() const { return local[static_cast<std::size_t>(omp_get_thread_num())].data(); }
+
+  // Particle i's record, from p.
+  static void pack(const Particles& p, std::size_t i, double* __restrict to) {
+    to[kSx] = p.sx[i], to[kSy] = p.sy[i], to[kSz] = p.sz[i], to[kDiameter] = p.diameter[i];
+    to[kDsx] = p.dsx[i], to[kDsy] = p.dsy[i], to[kDsz] = p.dsz[i], to[kFields - 1] = 0;
+  }
+  // The same into a published record (64-byte aligned) with streaming
+  // stores, which write the line without first fetching it: the line was
+  // last read by another core, and a plain store would wait on taking it
+  // back from there (step 19: these waits made the integration 35% slower on
+  // two threads). Call publish_done() after the last, before the barrier
+  // that makes the records visible: streaming stores are weakly ordered.
+  static void publish(const Particles& p, std::size_t i, double* to) {
+#if defined(__AVX512F__)
+    _mm512_stream_pd(to, _mm512_set_pd(0, p.dsz[i], p.dsy[i], p.dsx[i], p.diameter[i], p.sz[i], p.sy[i], p.sx[i]));
+#elif defined(__x86_64__)
+    _mm_stream_pd(to + kSx, _mm_set_pd(p.sy[i], p.sx[i]));
+    _mm_stream_pd(to + kSz, _mm_set_pd(p.diameter[i], p.sz[i]));
+    _mm_stream_pd(to + kDsx, _mm_set_pd(p.dsy[i], p.dsx[i]));
+    _mm_stream_pd(to + kDsz, _mm_set_pd(0, p.dsz[i]));
+#else
+    pack(p, i, to);
+#endif
+  }
+  static void publish_done() {
+#if defined(__x86_64__)
+    _mm_sfence();
+#endif
+  }
 };
 
 }  // namespace jamdem

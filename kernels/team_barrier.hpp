@@ -1,7 +1,7 @@
 #pragma once
-// The barrier between the passes of a step. An OpenMP barrier costs a
-// futex system call each time in GCC's libgomp, even for a team of one: 1.2
-// to 1.6 us on this project's host, two a step, 5-10% of a step at N = 1000
+// The barrier that ends a step. An OpenMP barrier costs a futex system call
+// each time in GCC's libgomp, even for a team of one: 1.2 to 1.6 us on this
+// project's host, then two a step, 5-10% of a step at N = 1000
 // (bench/README.md, step 17). This one spins on a shared counter, costs
 // nothing for one thread, and yields the core once it has waited longer than
 // a step's usual imbalance (some tens of us), at once where the team has

@@ -56,20 +56,25 @@ enum class Failure { None, BlowUp, BoxTooSmall };
 }  // namespace
 
 void Engine::run(std::int64_t count, bool measure_last) {
-  thread_moved2_.assign(static_cast<std::size_t>(omp_get_max_threads()), 0.0);
-  thread_busy_.resize(thread_moved2_.size());
+  tallies_.resize(static_cast<std::size_t>(omp_get_max_threads()));
   Failure failure = Failure::None;
   std::int64_t done = 0;
 #pragma omp parallel
   {
     const int team = omp_get_num_threads();
+    ThreadTally& mine = tallies_[static_cast<std::size_t>(omp_get_thread_num())];
     double moved2 = moved2_;
     for (std::int64_t k = 0; k < count; ++k) {
+      // This step's parity: the published records and the displacements it
+      // reads; the integration writes the other (kernels/packed_particles.hpp).
+      const int buffer = static_cast<int>((state_.step + k) % 2), next = 1 - buffer;
       const double L = state_.box_length_at(state_.step + k, dt_);
       if (k > 0) {  // every thread combines the same maxima: the same decision
         moved2 = 0;
-        for (int t = 0; t < team; ++t)
-          moved2 = std::isnan(thread_moved2_[t]) ? thread_moved2_[t] : std::max(moved2, thread_moved2_[t]);
+        for (int t = 0; t < team; ++t) {
+          const double m = tallies_[static_cast<std::size_t>(t)].moved2[buffer];
+          moved2 = std::isnan(m) ? m : std::max(moved2, m);
+        }
       }
       const double moved = L * std::sqrt(moved2);
       const Failure f = !(moved < 0.25 * L) ? Failure::BlowUp : L < 2 * range_ ? Failure::BoxTooSmall : Failure::None;
@@ -82,32 +87,34 @@ void Engine::run(std::int64_t count, bool measure_last) {
       // other team's shares and ghosts: build it again (no bit depends on
       // when lists are built).
       if (list_.builds == 0 || list_.team != team || 2 * moved >= list_.displacement_margin(L)) {
-        rebuild_neighbours(state_.particles, L, skin_, grid_, list_, &thread_busy_);
-        thread_busy_[static_cast<std::size_t>(omp_get_thread_num())] = 0;
-        packed_.resize(list_);  // this team's shares and ghosts
+        std::vector<double> busy(static_cast<std::size_t>(team));
+        for (int t = 0; t < team; ++t) busy[static_cast<std::size_t>(t)] = tallies_[static_cast<std::size_t>(t)].busy;
+        rebuild_neighbours(state_.particles, L, skin_, grid_, list_, &busy);
+        mine.busy = 0;
+        packed_.resize(state_.particles, list_, buffer);  // this team's shares, ghosts and exports
 #pragma omp single
         contacts_.resize(state_.particles.size(), list_.entries());
         moved2 = 0;
       }
       const bool measure = measure_last && k == count - 1;
       const double start = omp_get_wtime();
-      compute_contact_forces(packed_, state_.particles, list_, law_, L, dt_, measure ? &contacts_ : nullptr);
-      const double forces_done = omp_get_wtime();
-      step_barrier_.wait(team);
-      const double integration_start = omp_get_wtime();
-      thread_moved2_[omp_get_thread_num()] =
-          integrate(state_.particles, list_, L, dt_, background_viscosity_, measure ? &velocity_ : nullptr);
-      // this thread's compute time, waits left out: the measure of its speed
-      thread_busy_[static_cast<std::size_t>(omp_get_thread_num())] +=
-          (forces_done - start) + (omp_get_wtime() - integration_start);
+      compute_contact_forces(packed_, state_.particles, list_, buffer, law_, L, dt_, measure ? &contacts_ : nullptr);
+      if (measure) step_barrier_.wait(team);  // the measurement read the other shares' particles
+      // The force pass read only records the other threads published for
+      // this step: a thread may move its own particles at once.
+      mine.moved2[next] =
+          integrate(state_.particles, list_, packed_, next, L, dt_, background_viscosity_, measure ? &velocity_ : nullptr);
+      mine.busy += omp_get_wtime() - start;  // this thread's compute time, waits left out: the measure of its speed
       step_barrier_.wait(team);
     }
 #pragma omp master
     if (failure == Failure::None) {
       done = count;
       moved2_ = 0;
-      for (int t = 0; t < team; ++t)
-        moved2_ = std::isnan(thread_moved2_[t]) ? thread_moved2_[t] : std::max(moved2_, thread_moved2_[t]);
+      for (int t = 0; t < team; ++t) {
+        const double m = tallies_[static_cast<std::size_t>(t)].moved2[(state_.step + count) % 2];
+        moved2_ = std::isnan(m) ? m : std::max(moved2_, m);
+      }
     }
   }
   state_.step += done;

@@ -7,11 +7,14 @@
 //   4. Verlet integration to t + dt (and, at output steps, v(t) and E_k);
 //   5. step += 1, so L becomes L(t + dt).
 //
-// Steps run in blocks inside one OpenMP parallel region, with two barriers a
-// step (after the forces, after the integration; kernels/team_barrier.hpp):
-// every thread then takes the same rebuild decision from the same per-thread
-// maxima, and no fork or join is paid per step. Checkpoints are taken only
-// between steps.
+// Steps run in blocks inside one OpenMP parallel region, with one barrier a
+// step, after the integration (kernels/team_barrier.hpp): every thread then
+// takes the same rebuild decision from the same per-thread maxima, and no
+// fork or join is paid per step. A thread may integrate as soon as its own
+// forces are done, because the force pass reads the other threads'
+// particles only from the records they published for this step, and they
+// publish the next step's into a second buffer (kernels/packed_particles.hpp).
+// Checkpoints are taken only between steps.
 #include "kernels/cells.hpp"
 #include "kernels/contact_forces.hpp"
 #include "kernels/integrate.hpp"
@@ -60,14 +63,19 @@ class Engine {
   double skin_;
   CellGrid grid_;
   NeighbourList list_;
-  TeamBarrier step_barrier_;  // the two barriers of a step
+  TeamBarrier step_barrier_;  // the barrier that ends a step
   PackedParticles packed_;  // the force pass's per-thread records, sized at each list build
   ContactMeasurements contacts_;
   Velocities velocity_;
   double range_;          // largest interaction range, sigma_max + skin
   double moved2_ = 0;     // largest squared reduced displacement since the build
-  std::vector<double> thread_moved2_;
-  std::vector<double> thread_busy_;  // each thread's compute seconds since the last list build (its speed)
+  // What each thread's integration reports, a cache line per thread (each
+  // writes its own every step, all read all).
+  struct alignas(64) ThreadTally {
+    double moved2[2] = {0, 0};  // its largest squared displacement since the build, by step parity
+    double busy = 0;            // its compute seconds since the last list build (its speed)
+  };
+  std::vector<ThreadTally> tallies_;
 };
 
 }  // namespace jamdem

@@ -91,8 +91,8 @@ TEST(ContactForces, AreTheScalarPairLawSummedInListOrderToTheBit) {
 #pragma omp parallel num_threads(team)
     {
       rebuild_neighbours(p, L, skin, grid, list);
-      packed.resize(list);
-      compute_contact_forces(packed, p, list, law, L, dt);
+      packed.resize(p, list, 0);
+      compute_contact_forces(packed, p, list, 0, law, L, dt);
     }
     std::size_t rows_of_four = 0, pair_left = 0, odd_rows = 0, ghosts = 0;  // every path of the kernel must run
     for (std::size_t b = 0; b + 1 < list.block_offset.size(); ++b) {
