@@ -40,14 +40,22 @@ void CellGrid::resize(int cells) {
 }
 
 std::vector<std::uint32_t> morton_order(const Particles& p, const CellGrid& grid) {
+  // A counting sort by cell rank, then each cell's few particles by id: O(N)
+  // on the one thread that runs it, where a comparison sort of (rank, id)
+  // keys made the whole reorder 1.4x slower at N = 27000 (bench/README.md,
+  // step 20).
   const std::size_t n = p.size();
-  std::vector<std::uint64_t> keys(n);
-  for (std::size_t i = 0; i < n; ++i)
-    keys[i] = (std::uint64_t{grid.rank_of(p.sx[i], p.sy[i], p.sz[i])} << 32) | p.id[i];
-  std::vector<std::uint32_t> order(n);
-  std::iota(order.begin(), order.end(), 0u);
-  std::sort(order.begin(), order.end(),
-            [&](std::uint32_t a, std::uint32_t b) { return keys[a] < keys[b]; });
+  std::vector<std::uint32_t> rank(n), start(grid.cell_start.size(), 0), order(n);
+  for (std::size_t i = 0; i < n; ++i) ++start[(rank[i] = grid.rank_of(p.sx[i], p.sy[i], p.sz[i])) + 1];
+  std::partial_sum(start.begin(), start.end(), start.begin());
+  for (std::size_t i = 0; i < n; ++i) order[start[rank[i]]++] = static_cast<std::uint32_t>(i);
+  // start[r] is now the end of cell r's particles, the beginning of cell r + 1's.
+  std::uint32_t begin = 0;
+  for (const std::uint32_t end : start) {
+    std::sort(order.begin() + begin, order.begin() + end,
+              [&](std::uint32_t a, std::uint32_t b) { return p.id[a] < p.id[b]; });
+    begin = end;
+  }
   return order;
 }
 
