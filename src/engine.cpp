@@ -55,6 +55,16 @@ enum class Failure { None, BlowUp, BoxTooSmall };
 
 }  // namespace
 
+// The largest of the team's displacements of parity `parity`, NaN if any is.
+double Engine::largest_moved2(int team, int parity) const {
+  double moved2 = 0;
+  for (int t = 0; t < team; ++t) {
+    const double m = tallies_[static_cast<std::size_t>(t)].moved2[parity];
+    moved2 = std::isnan(m) ? m : std::max(moved2, m);
+  }
+  return moved2;
+}
+
 void Engine::run(std::int64_t count, bool measure_last) {
   tallies_.resize(static_cast<std::size_t>(omp_get_max_threads()));
   Failure failure = Failure::None;
@@ -69,13 +79,7 @@ void Engine::run(std::int64_t count, bool measure_last) {
       // reads; the integration writes the other (kernels/packed_particles.hpp).
       const int buffer = static_cast<int>((state_.step + k) % 2), next = 1 - buffer;
       const double L = state_.box_length_at(state_.step + k, dt_);
-      if (k > 0) {  // every thread combines the same maxima: the same decision
-        moved2 = 0;
-        for (int t = 0; t < team; ++t) {
-          const double m = tallies_[static_cast<std::size_t>(t)].moved2[buffer];
-          moved2 = std::isnan(m) ? m : std::max(moved2, m);
-        }
-      }
+      if (k > 0) moved2 = largest_moved2(team, buffer);  // every thread the same maxima: the same decision
       const double moved = L * std::sqrt(moved2);
       const Failure f = !(moved < 0.25 * L) ? Failure::BlowUp : L < 2 * range_ ? Failure::BoxTooSmall : Failure::None;
       if (f != Failure::None) {
@@ -104,17 +108,14 @@ void Engine::run(std::int64_t count, bool measure_last) {
       // this step: a thread may move its own particles at once.
       mine.moved2[next] =
           integrate(state_.particles, list_, packed_, next, L, dt_, background_viscosity_, measure ? &velocity_ : nullptr);
-      mine.busy += omp_get_wtime() - start;  // this thread's compute time, waits left out: the measure of its speed
+      // this thread's compute time, the measuring step's wait included: the measure of its speed
+      mine.busy += omp_get_wtime() - start;
       step_barrier_.wait(team);
     }
 #pragma omp master
     if (failure == Failure::None) {
       done = count;
-      moved2_ = 0;
-      for (int t = 0; t < team; ++t) {
-        const double m = tallies_[static_cast<std::size_t>(t)].moved2[(state_.step + count) % 2];
-        moved2_ = std::isnan(m) ? m : std::max(moved2_, m);
-      }
+      moved2_ = largest_moved2(team, static_cast<int>((state_.step + count) % 2));
     }
   }
   state_.step += done;

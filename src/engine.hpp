@@ -76,6 +76,7 @@ class Engine {
     double busy = 0;            // its compute seconds since the last list build (its speed)
   };
   std::vector<ThreadTally> tallies_;
+  double largest_moved2(int team, int parity) const;
 };
 
 }  // namespace jamdem
