@@ -25,9 +25,13 @@ find_package(CLI11 REQUIRED)
 # -ffp-contract=off: a vector loop and its scalar remainder must round alike. No -ffast-math: it would let the compiler reorder
 # sums, and results must not depend on how the compiler felt that day.
 add_compile_options(-Wall -Wextra -fno-math-errno -fno-trapping-math -ffp-contract=off)
-if(JAMDEM_NATIVE)
-  add_compile_options(-march=native)
-endif()
+# -march goes on the engine's own targets (jamdem_build below), so that the
+# portable twin can be built from the same sources beside the native build.
+option(JAMDEM_PORTABLE_TWIN "With JAMDEM_NATIVE, also build jamdem-portable, for clusters" ON)
+# The twin's instruction set: AVX2 and FMA (Intel Haswell, AMD Zen and every
+# x86 cluster node since), which keeps the kernels vectorised; x86-64 runs on
+# anything, at a fifth of the speed.
+set(JAMDEM_PORTABLE_ARCH "x86-64-v3" CACHE STRING "-march of jamdem-portable")
 
 # The engine's revision goes into every output file's attributes.
 execute_process(COMMAND git describe --always --dirty --abbrev=12
@@ -39,16 +43,13 @@ if(NOT JAMDEM_REVISION)
 endif()
 configure_file(src/revision.hpp.in ${CMAKE_BINARY_DIR}/generated/revision.hpp @ONLY)
 
-add_library(jamdem_kernels STATIC
+set(JAMDEM_KERNEL_SOURCES
   kernels/cells.cpp
   kernels/neighbours.cpp
   kernels/contact_forces.cpp
   kernels/integrate.cpp
   kernels/packed_particles.cpp)
-target_include_directories(jamdem_kernels PUBLIC ${CMAKE_SOURCE_DIR})
-target_link_libraries(jamdem_kernels PUBLIC OpenMP::OpenMP_CXX)
-
-add_library(jamdem_core STATIC
+set(JAMDEM_CORE_SOURCES
   src/material.cpp
   src/profile.cpp
   src/prepare.cpp
@@ -68,15 +69,46 @@ add_library(jamdem_core STATIC
   src/durable.cpp
   src/snapshots.cpp
   src/analysis.cpp
-  src/thread_tuner.cpp)
-target_include_directories(jamdem_core PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated
-                                              ${HDF5_INCLUDE_DIRS})
-target_link_libraries(jamdem_core PUBLIC jamdem_kernels Eigen3::Eigen tomlplusplus::tomlplusplus
-                                         ${HDF5_C_LIBRARIES})
+  src/thread_tuner.cpp
+  src/plan.cpp
+  src/campaign_dir.cpp
+  src/campaign_task.cpp
+  src/campaign_status.cpp
+  src/campaign_pool.cpp
+  src/campaign_slurm.cpp
+  src/ensemble.cpp)
 
-add_executable(jamdem src/main.cpp)
-target_link_libraries(jamdem PRIVATE jamdem_core CLI11::CLI11)
-target_compile_definitions(jamdem PRIVATE JAMDEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+# The kernels, the core and the binary for one instruction set `arch` (a
+# -march value, or "x86-64", the compiler's default); `suffix` names the
+# targets ("" for the default build, "-portable" for the twin).
+function(jamdem_build suffix arch)
+  add_library(jamdem_kernels${suffix} STATIC ${JAMDEM_KERNEL_SOURCES})
+  target_include_directories(jamdem_kernels${suffix} PUBLIC ${CMAKE_SOURCE_DIR})
+  target_link_libraries(jamdem_kernels${suffix} PUBLIC OpenMP::OpenMP_CXX)
+  if(NOT arch STREQUAL "x86-64")
+    target_compile_options(jamdem_kernels${suffix} PUBLIC -march=${arch})
+  endif()
+  target_compile_definitions(jamdem_kernels${suffix} PUBLIC JAMDEM_ARCH="${arch}")
+
+  add_library(jamdem_core${suffix} STATIC ${JAMDEM_CORE_SOURCES})
+  target_include_directories(jamdem_core${suffix} PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated
+                                                         ${HDF5_INCLUDE_DIRS})
+  target_link_libraries(jamdem_core${suffix} PUBLIC jamdem_kernels${suffix} Eigen3::Eigen tomlplusplus::tomlplusplus
+                                                    ${HDF5_C_LIBRARIES})
+
+  add_executable(jamdem${suffix} src/main.cpp src/campaign_cli.cpp src/cpu_needs.cpp src/cpu_check.cpp)
+  target_link_libraries(jamdem${suffix} PRIVATE jamdem_core${suffix} CLI11::CLI11)
+  target_compile_definitions(jamdem${suffix} PRIVATE JAMDEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+endfunction()
+
+if(JAMDEM_NATIVE)
+  jamdem_build("" "native")
+  if(JAMDEM_PORTABLE_TWIN)
+    jamdem_build("-portable" "${JAMDEM_PORTABLE_ARCH}")
+  endif()
+else()
+  jamdem_build("" "x86-64")
+endif()
 
 if(JAMDEM_BUILD_TESTS)
   enable_testing()
@@ -86,5 +118,8 @@ if(JAMDEM_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
 
+# The CPU check must run on any x86-64 CPU: it comes last on the command line,
+# so this -march wins over the target's.
+set_source_files_properties(src/cpu_check.cpp PROPERTIES COMPILE_OPTIONS -march=x86-64)
 # GCC 12's own AVX-512 header warns (falsely) through Eigen's vectorised code.
 set_source_files_properties(src/observables.cpp src/analysis.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)

@@ -69,18 +69,27 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-}  // namespace
-
-std::string analyze_run(const fs::path& run) {
+// A run's series.h5, for reading, while it is written or after a kill.
+h5::Handle open_series(const fs::path& run) {
   const fs::path file_path = run / "series.h5";
   if (!fs::exists(file_path)) throw RunDirectoryError("'" + run.string() + "' holds no series.h5 to analyze");
   h5::quiet();
   h5::Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
   hbool_t clear = true;  // a run in progress, or killed, leaves the file marked open
   H5Pset(fapl, "clear_status_flags", &clear);
-  h5::Handle file(h5::check(H5Fopen(file_path.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, fapl),
-                            "open " + file_path.string()),
-                  H5Fclose);
+  return h5::Handle(h5::check(H5Fopen(file_path.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, fapl),
+                              "open " + file_path.string()),
+                    H5Fclose);
+}
+
+}  // namespace
+
+std::vector<double> read_series_column(const fs::path& run, const std::string& dataset) {
+  return read_column(open_series(run), dataset);
+}
+
+std::string analyze_run(const fs::path& run) {
+  const h5::Handle file = open_series(run);
   const auto phi = read_column(file, "series/phi"), p = read_column(file, "series/pressure"),
              K = read_column(file, "series/energy_ratio"), C = read_column(file, "series/coordination_nonrattler"),
              Ka = read_column(file, "series/affine_energy_ratio"), B = read_column(file, "series/bulk_modulus");

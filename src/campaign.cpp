@@ -9,6 +9,7 @@
 #include <cstdio>
 
 #include "revision.hpp"
+#include "src/build_isa.hpp"
 #include "src/analysis.hpp"
 #include "src/checkpoint.hpp"
 #include "src/engine.hpp"
@@ -34,13 +35,6 @@ std::string format(const char* fmt, auto... args) {
   char buf[512];
   std::snprintf(buf, sizeof buf, fmt, args...);
   return buf;
-}
-
-std::string duration(double s) {
-  if (!std::isfinite(s)) return "?";
-  if (s < 120) return format("%.0fs", s);
-  if (s < 7200) return format("%.0fm%02.0fs", std::floor(s / 60), std::fmod(s, 60));
-  return format("%.0fh%02.0fm", std::floor(s / 3600), std::floor(std::fmod(s, 3600) / 60));
 }
 
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
@@ -87,6 +81,7 @@ SeriesAttributes attributes(const Profile& p, const State& st) {
                {"rate", p.protocol.rate}};
   a.integers = {{"particles", s.particles}, {"seed", static_cast<std::int64_t>(s.seed)}};
   a.texts = {{"revision", kRevision},
+             {"isa", build_isa()},
              {"profile", p.resolved},
              {"rate_label", p.protocol.rate_label},
              {"distribution", s.distribution}};
@@ -160,7 +155,7 @@ class Driver {
                       signal_name(r.stopped_by), static_cast<long long>(st_.step), run_.path().c_str()));
     else
       run_.log(format("done: %lld steps, %lld rows in %s, %.3g particle-steps/s, %lld neighbour rebuilds",
-                      static_cast<long long>(st_.step), static_cast<long long>(r.rows), duration(r.wall_seconds).c_str(),
+                      static_cast<long long>(st_.step), static_cast<long long>(r.rows), format_duration(r.wall_seconds).c_str(),
                       r.particle_steps_per_second, static_cast<long long>(engine_.neighbours().builds)));
     progress(true);
     return r;
@@ -296,7 +291,7 @@ class Driver {
                       s.phase.c_str(), static_cast<long long>(s.step), s.phi, s.pressure, s.energy_ratio,
                       s.particle_steps_per_second, omp_get_max_threads(),
                       100.0 * static_cast<double>(s.step) / static_cast<double>(total_steps_),
-                      duration(s.eta_seconds).c_str()));
+                      format_duration(s.eta_seconds).c_str()));
     last_progress_ = Clock::now();
     steps_at_progress_ = st_.step;
   }
@@ -321,9 +316,9 @@ class Driver {
 
 void log_start(RunDirectory& run, const Profile& profile, const State& st, const char* what) {
   const Collision small = collision(profile.scene.material, profile.scene.d_min(), profile.scene.d_min());
-  run.log(format("jamdem %s (%s): N = %lld, m3 = %.4f, t_c = %.6g, restitution = %.4f, dt = %.6g (t_c/%.4g), "
+  run.log(format("jamdem %s, %s (%s): N = %lld, m3 = %.4f, t_c = %.6g, restitution = %.4f, dt = %.6g (t_c/%.4g), "
                  "edot_v = %.4g, %d threads",
-                 kRevision, what, static_cast<long long>(profile.scene.particles), third_moment(st.particles),
+                 kRevision, build_isa(), what, static_cast<long long>(profile.scene.particles), third_moment(st.particles),
                  small.contact_time, small.restitution, profile.dt(), 1 / profile.numerics.dt_over_tc,
                  profile.protocol.rate, omp_get_max_threads()));
 }
@@ -343,6 +338,12 @@ CampaignResult summarize(RunDirectory& run, const CampaignResult& r) {
 }
 
 }  // namespace
+
+std::int64_t protocol_steps(const Profile& profile) {
+  std::int64_t steps = 0;
+  for (const PhasePlan& ph : plan(profile)) steps += ph.steps;
+  return steps;
+}
 
 CampaignResult run_campaign(const Profile& profile, const fs::path& out, bool overwrite, const RunOptions& options) {
   RunDirectory run(out, overwrite ? RunDirectory::Mode::Overwrite : RunDirectory::Mode::Create);

@@ -31,6 +31,9 @@ CampaignResult run_campaign(const Profile& profile, const std::filesystem::path&
                             const RunOptions& options = {});
 CampaignResult resume_campaign(const std::filesystem::path& out, const RunOptions& options = {});
 
+// Steps of the whole protocol (preparation and compression) of a profile.
+std::int64_t protocol_steps(const Profile& profile);
+
 // `steps` steps of compression at the profile's rate from a prepared state,
 // with output and checkpoints as in a campaign, into `out` (for benchmarks).
 CampaignResult time_compression(const Profile& profile, State st, const std::filesystem::path& out,

@@ -9,6 +9,7 @@
 #include "src/analysis.hpp"
 #include "src/bench.hpp"
 #include "src/campaign.hpp"
+#include "src/campaign_cli.hpp"
 #include "src/profile.hpp"
 #include "src/status.hpp"
 
@@ -71,8 +72,11 @@ int main(int argc, char** argv) {
 
   CLI::App* keys = app.add_subcommand("keys", "print every profile key as a Markdown table");
 
+  jamdem::CampaignCommands campaign(app);
+
   CLI11_PARSE(app, argc, argv);
   try {
+    if (campaign.chosen()) return campaign.run();
     if (*keys) {
       std::cout << jamdem::profile_reference();
       return 0;

@@ -145,13 +145,7 @@ void apply_override(toml::table& t, const std::string& assignment) {
   if (eq == std::string::npos || eq == 0)
     throw ProfileError("--set '" + assignment + "': write it as key=value, e.g. --set scene.particles=500");
   const std::string path = assignment.substr(0, eq), text = assignment.substr(eq + 1);
-  if (!find_key(path)) {
-    const std::string section = path.substr(0, path.find('.'));
-    const std::string known = known_keys_of(section);
-    throw ProfileError("--set: unknown key '" + path + "'" +
-                       (known.empty() ? "; keys look like scene.particles or protocol.rate"
-                                      : "; the keys of [" + section + "] are: " + known));
-  }
+  if (!is_profile_key(path)) throw ProfileError("--set: " + unknown_key_message(path));
   const std::string section = path.substr(0, path.find('.')), key = path.substr(path.find('.') + 1);
   if (!t.contains(section)) t.insert(section, toml::table{});
   toml::table* sec = t[section].as_table();
@@ -187,6 +181,16 @@ struct Checker {
 };
 
 }  // namespace
+
+bool is_profile_key(const std::string& path) { return find_key(path) != nullptr; }
+
+std::string unknown_key_message(const std::string& path) {
+  const std::string section = path.substr(0, path.find('.'));
+  const std::string known = known_keys_of(section);
+  return "unknown key '" + path + "'" +
+         (known.empty() ? "; keys look like scene.particles or protocol.rate (see `jamdem keys`)"
+                        : "; the keys of [" + section + "] are: " + known);
+}
 
 double Scene::d_min() const { return 2 * mean_diameter / (1 + size_ratio); }
 double Scene::d_max() const { return size_ratio * d_min(); }

@@ -88,6 +88,11 @@ Profile load_profile(const std::string& path, const std::vector<std::string>& ov
 // The paper's rate labels: volumetric strain rate magnitudes at t_u = 0.4.
 double rate_from_label(const std::string& label, double time_unit);
 
+// Is `path` (e.g. "scene.seed") a profile key? If not, the message that
+// says so and names the keys of its section.
+bool is_profile_key(const std::string& path);
+std::string unknown_key_message(const std::string& path);
+
 // Markdown table of every key (for the README).
 std::string profile_reference();
 

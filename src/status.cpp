@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <toml++/toml.h>
@@ -36,20 +37,42 @@ void write_status(const fs::path& run, const RunStatus& s) {
   fs::rename(tmp, run / "status.toml", ec);
 }
 
-namespace {
-
-std::string age(double seconds) {
+std::string format_duration(double s) {
   char buf[64];
-  if (seconds < 120)
-    std::snprintf(buf, sizeof buf, "%.0f s", seconds);
-  else if (seconds < 7200)
-    std::snprintf(buf, sizeof buf, "%.0f min", seconds / 60);
+  if (!std::isfinite(s))
+    return "?";
+  else if (s < 120)
+    std::snprintf(buf, sizeof buf, "%.0fs", s);
+  else if (s < 7200)
+    std::snprintf(buf, sizeof buf, "%.0fm%02.0fs", std::floor(s / 60), std::floor(std::fmod(s, 60)));
   else
-    std::snprintf(buf, sizeof buf, "%.1f h", seconds / 3600);
+    std::snprintf(buf, sizeof buf, "%.0fh%02.0fm", std::floor(s / 3600), std::floor(std::fmod(s, 3600) / 60));
   return buf;
 }
 
-}  // namespace
+std::optional<RunStatus> read_status(const fs::path& run) {
+  if (!fs::exists(run / "status.toml")) return std::nullopt;
+  try {
+    const toml::table t = toml::parse_file((run / "status.toml").string());
+    auto num = [&](const char* k) { return t[k].value<double>().value_or(0); };
+    auto integer = [&](const char* k, std::int64_t fallback) { return t[k].value<std::int64_t>().value_or(fallback); };
+    RunStatus s;
+    s.phase = t["phase"].value<std::string>().value_or("?");
+    s.step = integer("step", 0);
+    s.total_steps = integer("total_steps", 0);
+    s.phi = num("phi");
+    s.pressure = num("pressure");
+    s.energy_ratio = num("energy_ratio");
+    s.particle_steps_per_second = num("particle_steps_per_second");
+    s.eta_seconds = num("eta_seconds");
+    s.last_checkpoint_step = integer("last_checkpoint_step", -1);
+    s.pid = integer("pid", 0);
+    s.updated = integer("updated", 0);
+    return s;
+  } catch (const toml::parse_error&) {
+    return std::nullopt;
+  }
+}
 
 std::string describe_run(const fs::path& run) {
   if (!fs::exists(run / "profile.toml")) throw RunDirectoryError("'" + run.string() + "' holds no jamdem run");
@@ -59,22 +82,18 @@ std::string describe_run(const fs::path& run) {
   const bool alive = RunDirectory::locked(run);
   std::string out = "run " + run.string() + ": " + (alive ? "running" : "not running") + "\n";
   char line[512];
-  if (fs::exists(run / "status.toml")) {
-    try {
-      const toml::table t = toml::parse_file((run / "status.toml").string());
-      auto num = [&](const char* k) { return t[k].value<double>().value_or(0); };
-      const double step = num("step"), total = num("total_steps");
-      std::snprintf(line, sizeof line,
-                    "  phase %s, step %.0f of %.0f (%.1f%%)\n  phi %.5f  p %.4g  K %.3g\n"
-                    "  %.3g particle-steps/s, ETA %s (as of %s ago, pid %.0f)\n",
-                    t["phase"].value<std::string>().value_or("?").c_str(), step, total,
-                    total > 0 ? 100 * step / total : 0.0, num("phi"), num("pressure"), num("energy_ratio"),
-                    num("particle_steps_per_second"), age(num("eta_seconds")).c_str(),
-                    age(now - num("updated")).c_str(), num("pid"));
-      out += line;
-    } catch (const toml::parse_error&) {
-      out += "  status.toml is unreadable\n";
-    }
+  const std::optional<RunStatus> s = read_status(run);
+  if (s) {
+    std::snprintf(line, sizeof line,
+                  "  phase %s, step %lld of %lld (%.1f%%)\n  phi %.5f  p %.4g  K %.3g\n"
+                  "  %.3g particle-steps/s, ETA %s (as of %s ago, pid %lld)\n",
+                  s->phase.c_str(), static_cast<long long>(s->step), static_cast<long long>(s->total_steps),
+                  s->total_steps > 0 ? 100.0 * static_cast<double>(s->step) / static_cast<double>(s->total_steps) : 0.0,
+                  s->phi, s->pressure, s->energy_ratio, s->particle_steps_per_second, format_duration(s->eta_seconds).c_str(),
+                  format_duration(now - static_cast<double>(s->updated)).c_str(), static_cast<long long>(s->pid));
+    out += line;
+  } else if (fs::exists(run / "status.toml")) {
+    out += "  status.toml is unreadable\n";
   }
   const auto checkpoints = list_checkpoints(run);
   if (checkpoints.empty()) {
@@ -82,10 +101,9 @@ std::string describe_run(const fs::path& run) {
   } else {
     const auto written = fs::last_write_time(checkpoints.front());
     const double ago = std::chrono::duration<double>(fs::file_time_type::clock::now() - written).count();
-    out += "  last checkpoint " + checkpoints.front().filename().string() + ", " + age(ago) + " old\n";
+    out += "  last checkpoint " + checkpoints.front().filename().string() + ", " + format_duration(ago) + " old\n";
   }
-  const bool complete = out.find("phase done") != std::string::npos;
-  if (complete)
+  if (s && s->phase == phase_name(Phase::Done))
     out += "  complete\n";
   else if (!alive)
     out += "  continue it with: jamdem resume " + run.string() + "\n";

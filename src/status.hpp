@@ -3,6 +3,7 @@
 // line, read by `jamdem status`.
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 
 namespace jamdem {
@@ -22,6 +23,12 @@ struct RunStatus {
 };
 
 void write_status(const std::filesystem::path& run, const RunStatus& s);
+// RUN/status.toml, or nothing where it is missing or unreadable.
+std::optional<RunStatus> read_status(const std::filesystem::path& run);
+
+// "42s", "12m05s", "3h20m", or "?" when not finite: for progress lines,
+// ETAs and ages.
+std::string format_duration(double seconds);
 
 // The text `jamdem status RUN` prints (throws when RUN holds no run).
 std::string describe_run(const std::filesystem::path& run);

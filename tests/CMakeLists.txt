@@ -17,11 +17,18 @@ add_executable(jamdem_tests
   test_events.cpp
   test_snapshots.cpp
   test_analysis.cpp
-  test_thread_tuner.cpp)
+  test_thread_tuner.cpp
+  test_plan.cpp
+  test_campaign.cpp
+  test_portable.cpp)
 target_link_libraries(jamdem_tests PRIVATE jamdem_core GTest::gtest_main)
 target_compile_definitions(jamdem_tests PRIVATE JAMDEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                                                 JAMDEM_BINARY="$<TARGET_FILE:jamdem>")
 add_dependencies(jamdem_tests jamdem)
+if(TARGET jamdem-portable)  # the portable twin, for the native-against-portable test
+  target_compile_definitions(jamdem_tests PRIVATE JAMDEM_PORTABLE_BINARY="$<TARGET_FILE:jamdem-portable>")
+  add_dependencies(jamdem_tests jamdem-portable)
+endif()
 # Passive waiting: ctest -j runs several multi-threaded tests on few cores,
 # where spinning OpenMP barriers would starve each other.
 set(test_environment ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
@@ -41,3 +48,10 @@ gtest_discover_tests(jamdem_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES ${test_env
 add_test(NAME outputs.XdmfAndFigures
          COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_outputs.py $<TARGET_FILE:jamdem> ${CMAKE_SOURCE_DIR})
 set_tests_properties(outputs.XdmfAndFigures PROPERTIES ${test_environment})
+
+# A campaign through a real one-node SLURM cluster (started and stopped by the
+# test, as root; tests/slurm/): every array task is signalled before its
+# one-minute limit, requeues itself, and ends bitwise equal to the local pool.
+add_test(NAME slurm.CampaignArrayRequeuesItselfToTheEnd
+         COMMAND ${CMAKE_SOURCE_DIR}/tests/slurm/test-campaign-requeue $<TARGET_FILE:jamdem> ${CMAKE_SOURCE_DIR})
+set_tests_properties(slurm.CampaignArrayRequeuesItselfToTheEnd PROPERTIES TIMEOUT 900 ${test_environment})

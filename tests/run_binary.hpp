@@ -13,13 +13,16 @@ struct Result {
   std::string output;
 };
 
-inline Result jamdem(const std::string& args) {
-  FILE* pipe = popen((std::string(JAMDEM_BINARY) + " " + args + " 2>&1").c_str(), "r");
+// `environment`: assignments put before the command, e.g. "A=1 B=2".
+inline Result jamdem_with_env(const std::string& environment, const std::string& args) {
+  FILE* pipe = popen((environment + " " + std::string(JAMDEM_BINARY) + " " + args + " 2>&1").c_str(), "r");
   std::string out;
   char buf[4096];
   while (std::size_t n = fread(buf, 1, sizeof buf, pipe)) out.append(buf, n);
   const int status = pclose(pipe);
   return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
 }
+
+inline Result jamdem(const std::string& args) { return jamdem_with_env("", args); }
 
 }  // namespace jamdem::test

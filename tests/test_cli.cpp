@@ -54,6 +54,17 @@ TEST_F(Cli, TinyRunWritesItsRunDirectory) {
   EXPECT_NE(r.output.find("t_c = "), std::string::npos);  // derived numbers printed at start
 }
 
+TEST_F(Cli, ACpuWithoutTheCompiledInstructionsIsRefusedBeforeAnythingRuns) {
+  if (!__builtin_cpu_supports("avx2")) GTEST_SKIP() << "this CPU has no AVX2: the native build does not use it";
+  const std::string out = (dir / "run").string();
+  const Result r = jamdem::test::jamdem_with_env("JAMDEM_TEST_CPU_LACKS=avx2", "run " + tiny() + " --out " + out);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.output.find("needs instructions this CPU lacks: avx2"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("tools/setup on this machine builds one"), std::string::npos) << r.output;
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_EQ(jamdem::test::jamdem_with_env("JAMDEM_TEST_CPU_LACKS=none", "keys").status, 0);
+}
+
 TEST_F(Cli, BadProfilesAreRefusedWithTheKeyNamed) {
   const std::string out = " --out " + (dir / "run").string();
   refused("run " + write("a.toml", "[scene]\nparticels = 10\n") + out, "unknown key 'scene.particels'");

@@ -2,6 +2,10 @@
 """Plot jamdem runs: pressure, energy ratio, coordination and bulk modulus against phi.
 
     tools/plot.py RUN [RUN ...] [--out DIR] [--zoom PHI_MIN PHI_MAX] [--event K] [--dpi DPI]
+    tools/plot.py CAMPAIGN [--out DIR] [--dpi DPI]
+
+A CAMPAIGN (a directory of `jamdem campaign run`, holding campaign.toml)
+gets its ensemble figures instead (tools/ensemble_plots.py), in CAMPAIGN/plots.
 
 Each RUN is a directory holding the engine's series.h5 (possibly still being
 written in SWMR mode). Every figure shows the full phi range and, when a zoom
@@ -28,6 +32,9 @@ import matplotlib.pyplot as plt  # noqa: E402 (after the backend is chosen)
 import numpy as np  # noqa: E402
 from matplotlib.collections import PatchCollection  # noqa: E402
 from matplotlib.patches import Circle  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import ensemble_plots  # noqa: E402 (beside this script)
 
 FIELDS = ("phi", "pressure", "energy_ratio", "affine_energy_ratio",
           "coordination", "coordination_nonrattler", "bulk_modulus")
@@ -369,6 +376,12 @@ def main():
     parser.add_argument("--dpi", type=int, default=150, help="resolution of the PNGs (default 150)")
     args = parser.parse_args()
     matplotlib.rcParams["savefig.dpi"] = args.dpi
+
+    if len(args.runs) == 1 and (Path(args.runs[0]) / "campaign.toml").is_file():
+        out = Path(args.out or Path(args.runs[0]) / "plots")
+        for name in ensemble_plots.plot_campaign(plt, args.runs[0], load_run, out):
+            print(f"wrote {out / name}")
+        return
 
     runs = []
     for run_dir in args.runs:

@@ -1,0 +1,143 @@
+// Campaign plans: the cross product of the axes, run names, the base profile
+// and the plan's own sections; every bad plan refused before anything is
+// written; a changed plan refused with the runs and keys that would change.
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "src/campaign_dir.hpp"
+#include "src/plan.hpp"
+
+namespace jamdem::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+class Plans : public ::testing::Test {
+ protected:
+  fs::path dir = fs::temp_directory_path() / ("jamdem-plan-" + std::to_string(::getpid()) + "-" +
+                                              ::testing::UnitTest::GetInstance()->current_test_info()->name());
+  void SetUp() override {
+    fs::create_directories(dir);
+    std::ofstream(dir / "base.toml") << "[scene]\nparticles = 300\nseed = 9\n[protocol]\nrate = \"XS\"\n";
+  }
+  void TearDown() override { fs::remove_all(dir); }
+  Plan parse(const std::string& text) { return parse_plan(text, "plan.toml", dir); }
+  std::string error_of(const std::string& text) {
+    try {
+      parse(text);
+    } catch (const ProfileError& e) {
+      return e.what();
+    }
+    return "(accepted)";
+  }
+  void refused(const std::string& text, const std::string& needle) {
+    const std::string e = error_of(text);
+    EXPECT_NE(e.find(needle), std::string::npos) << "plan:\n" << text << "\nsaid: " << e;
+  }
+};
+
+TEST_F(Plans, ExpandToTheCrossProductWithReadableUniqueNames) {
+  const Plan p = parse(
+      "[plan]\nprofile = \"base.toml\"\nthreads = 2\n"
+      "[axes]\nscene.seed = [1, 2, 3]\nprotocol.rate = [\"XS\", -2.5e-5]\n"
+      "[protocol]\nphi_start = 0.62\n");
+  EXPECT_EQ(p.threads, 2);
+  ASSERT_EQ(p.runs.size(), 6u);
+  // Axes in key order, the last fastest.
+  EXPECT_EQ(p.runs[0].name, "rate-XS_seed-1");
+  EXPECT_EQ(p.runs[1].name, "rate-XS_seed-2");
+  EXPECT_EQ(p.runs[3].name, "rate--2.5e-05_seed-1");
+  for (const PlannedRun& r : p.runs) {
+    EXPECT_EQ(r.profile.scene.particles, 300);      // from the base profile
+    EXPECT_EQ(r.profile.protocol.phi_start, 0.62);  // from the plan's own section
+  }
+  EXPECT_EQ(p.runs[4].profile.scene.seed, 2u);
+  EXPECT_EQ(p.runs[4].profile.protocol.rate, -2.5e-5);
+  EXPECT_EQ(p.runs[0].profile.protocol.rate_label, "XS");
+  // The resolved profile is what `jamdem run base.toml --set ...` resolves.
+  const Profile direct = load_profile((dir / "base.toml").string(),
+                                      {"scene.seed=2", "protocol.rate=-2.5e-5", "protocol.phi_start=0.62"});
+  EXPECT_EQ(p.runs[4].profile.resolved, direct.resolved);
+}
+
+TEST_F(Plans, DerivedKeysFollowTheAxes) {
+  // prepare_rate is derived from the time unit, which the stiffness changes.
+  const Plan p = parse("[plan]\nprofile = \"base.toml\"\n[axes]\ncontact.stiffness = [1e5, 4e5]\n");
+  ASSERT_EQ(p.runs.size(), 2u);
+  EXPECT_NEAR(p.runs[1].profile.protocol.prepare_rate / p.runs[0].profile.protocol.prepare_rate, 2.0, 1e-12);
+}
+
+TEST_F(Plans, AxesSharingALastNameUseTheirWholeKeys) {
+  const Plan p = parse("[axes]\noutput.every_phi = [1e-4]\nsnapshots.every_phi = [0.01, 0.02]\n");
+  EXPECT_EQ(p.runs[1].name, "output.every_phi-1e-04_snapshots.every_phi-0.02");
+}
+
+TEST_F(Plans, BadPlansAreRefusedNamingTheProblem) {
+  refused("[axes]\nscene.particels = [1, 2]\n", "unknown key 'scene.particels'");
+  refused("[scene]\nparticels = 5\n[axes]\nscene.seed = [1]\n", "unknown key 'scene.particels'");
+  refused("[plan]\nthreds = 2\n", "unknown key 'plan.threds'");
+  refused("[axes]\nscene.seed = []\n", "axis 'scene.seed' is empty");
+  refused("[axes]\nscene.seed = 3\n", "axis 'scene.seed' must be a list");
+  refused("[axes]\nscene.seed = [1, -2]\n", "run 'seed--2' (scene.seed = -2)");
+  refused("[axes]\nscene.seed = [1, -2]\n", "'scene.seed' must be zero or positive");
+  refused("[axes]\nscene.seed = [1, 2]\n[scene]\nseed = 4\n", "'scene.seed' is both an axis and fixed");
+  refused("[axes]\n\"scene.seed\" = [1]\nscene.seed = [2]\n", "axis 'scene.seed' is given twice");
+  refused("[axes]\nscene.size_ratio = [2, 2.0]\n", "would share the directory name 'size_ratio-2'");
+  refused("[plan]\nprofile = \"missing.toml\"\n", "cannot read profile");
+  refused("[plan]\nthreads = 0\n", "'plan.threads' must be an integer between 1 and 4096");
+  refused("[axes\n", "not valid TOML");
+}
+
+TEST_F(Plans, AChangedPlanIsRefusedNamingTheRunsAndKeys) {
+  const fs::path out = dir / "campaign";
+  const Plan first = parse("[axes]\nscene.seed = [1, 2]\n[scene]\nparticles = 100\n");
+  const Campaign c = open_campaign(first, out, false);
+  ASSERT_EQ(c.runs.size(), 2u);
+  EXPECT_TRUE(fs::exists(out / "campaign.toml"));
+  EXPECT_EQ(read_campaign(out).runs[1].profile, first.runs[1].profile.resolved);
+  EXPECT_NO_THROW(open_campaign(first, out, false));  // the same plan again: continue
+
+  const auto listing = [&] {
+    std::vector<std::string> files;
+    for (const auto& e : fs::recursive_directory_iterator(out))
+      files.push_back(e.path().string() + std::to_string(fs::last_write_time(e.path()).time_since_epoch().count()));
+    return files;
+  };
+  const auto before = listing();
+  auto error_of_open = [&](const std::string& text, bool add) {
+    try {
+      open_campaign(parse(text), out, add);
+    } catch (const CampaignError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  };
+  const std::string changed = error_of_open("[axes]\nscene.seed = [1, 2]\n[scene]\nparticles = 200\n", false);
+  EXPECT_NE(changed.find("these runs would change"), std::string::npos) << changed;
+  EXPECT_NE(changed.find("seed-2: scene.particles 100 -> 200"), std::string::npos) << changed;
+  const std::string dropped = error_of_open("[axes]\nscene.seed = [1]\n[scene]\nparticles = 100\n", true);
+  EXPECT_NE(dropped.find("not in the plan any more:\n  seed-2"), std::string::npos) << dropped;
+  const std::string grown = "[axes]\nscene.seed = [1, 2, 3]\n[scene]\nparticles = 100\n";
+  EXPECT_NE(error_of_open(grown, false).find("pass --add"), std::string::npos);
+  EXPECT_EQ(listing(), before);  // nothing written by any refusal
+
+  const Campaign added = open_campaign(parse(grown), out, true);
+  ASSERT_EQ(added.runs.size(), 3u);
+  EXPECT_EQ(added.runs[2].name, "seed-3");
+  EXPECT_EQ(read_campaign(out).runs.size(), 3u);
+}
+
+TEST_F(Plans, ADirectoryHoldingOtherFilesIsRefused) {
+  std::ofstream(dir / "other.txt") << "mine";
+  try {
+    open_campaign(parse("[axes]\nscene.seed = [1]\n"), dir, false);
+    FAIL() << "accepted";
+  } catch (const CampaignError& e) {
+    EXPECT_NE(std::string(e.what()).find("already holds files but no campaign"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(fs::exists(dir / "campaign.toml"));
+}
+
+}  // namespace
+}  // namespace jamdem::test
