@@ -16,6 +16,7 @@
 """
 import shutil
 import subprocess
+import tomllib
 import sys
 import tempfile
 import xml.etree.ElementTree as ET
@@ -144,6 +145,37 @@ def main():
             png = plots / f"{name}.png"
             expect(png.is_file() and png.stat().st_size > 10000, f"tools/plot.py drew {png.name}")
         print(f"tools/plot.py drew {len(list(plots.glob('*.png')))} figures")
+        check_campaign(binary, source, tmp)
+
+
+def check_campaign(binary, source, tmp):
+    """A two-seed campaign: ensemble.toml agrees with the runs' own summaries
+    and event catalogues, and tools/plot.py draws the ensemble figures."""
+    plan = tmp / "plan.toml"
+    plan.write_text(f'[plan]\nprofile = "{source / "tests" / "eventful.toml"}"\n[axes]\nscene.seed = [5, 6]\n')
+    campaign = tmp / "campaign"
+    subprocess.run([binary, "campaign", "run", str(plan), "--out", str(campaign)], check=True,
+                   stderr=subprocess.DEVNULL)
+    ensemble = tomllib.loads((campaign / "ensemble.toml").read_text())["ensemble"]
+    expect(len(ensemble) == 1 and ensemble[0]["seeds"] == ["5", "6"], f"one ensemble of seeds 5, 6: {ensemble}")
+    e = ensemble[0]
+    phi_J = [tomllib.loads((campaign / "runs" / f"seed-{s}" / "summary.toml").read_text())["jamming"]["phi_J"]
+             for s in (5, 6)]
+    expect(abs(e["phi_J"]["mean"] - sum(phi_J) / 2) < 1e-15, f"mean phi_J {e['phi_J']} of {phi_J}")
+    expect(abs(e["phi_J"]["sem"] - abs(phi_J[0] - phi_J[1]) / 2) < 1e-15, f"standard error of phi_J {e['phi_J']}")
+    sizes = []
+    for s in (5, 6):
+        with h5py.File(campaign / "runs" / f"seed-{s}" / "series.h5", "r") as f:
+            complete = f["events/truncated"][()] == 0
+            sizes += list(f["events/participant_fraction"][()][complete])
+    expect(e["pooled"]["participant_fraction"] == sizes, "the pooled event sizes are the runs' complete events")
+    plots = tmp / "campaign-plots"
+    subprocess.run(["/usr/bin/python3", str(source / "tools" / "plot.py"), str(campaign), "--out", str(plots)],
+                   check=True, stdout=subprocess.DEVNULL)
+    for name in ("ensemble", "ensemble_zoom", "ensemble_events", "ensemble_observables"):
+        png = plots / f"{name}.png"
+        expect(png.is_file() and png.stat().st_size > 10000, f"tools/plot.py drew {png.name} for the campaign")
+    print(f"campaign: ensemble.toml agrees with its {len(sizes)} events and 2 summaries; 4 ensemble figures")
 
 
 if __name__ == "__main__":
