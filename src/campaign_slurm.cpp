@@ -59,6 +59,8 @@ void check_slurm_options(const SlurmOptions& o) {
     throw CampaignError("--time '" + o.time + "': give the wall-time limit of one array task as HH:MM:SS or D-HH:MM:SS");
   if (o.margin_s > 0 && o.margin_s >= limit)
     throw CampaignError("--signal-margin " + std::to_string(o.margin_s) + " s is not shorter than --time " + o.time);
+  if (!o.binary.empty() && !fs::exists(o.binary))
+    throw CampaignError("--binary '" + o.binary + "' does not exist; nothing was written");
   if (o.submit && !on_path("sbatch"))
     throw CampaignError("--submit: sbatch is not on PATH, so this machine cannot submit to SLURM (on a cluster, "
                         "run this on a login node, after `module load slurm` where your site needs it); nothing "
@@ -79,7 +81,6 @@ std::string write_slurm_array(const Campaign& c, const SlurmOptions& o) {
     warning = "note: no jamdem-portable beside " + self.string() + ": the array runs this binary, which may be built "
               "for this machine's CPU only (-march=native); build with the portable twin for mixed nodes\n";
   }
-  if (!fs::exists(binary)) throw CampaignError("--binary '" + binary.string() + "' does not exist");
   const fs::path dir = fs::absolute(c.dir).lexically_normal();
   std::error_code ec;
   fs::create_directories(dir / "slurm", ec);

@@ -12,6 +12,7 @@ namespace {
 
 namespace fs = std::filesystem;
 using jamdem::test::jamdem;
+using jamdem::test::jamdem_with_env;
 using jamdem::test::Result;
 
 class Cli : public ::testing::Test {
@@ -57,12 +58,12 @@ TEST_F(Cli, TinyRunWritesItsRunDirectory) {
 TEST_F(Cli, ACpuWithoutTheCompiledInstructionsIsRefusedBeforeAnythingRuns) {
   if (!__builtin_cpu_supports("avx2")) GTEST_SKIP() << "this CPU has no AVX2: the native build does not use it";
   const std::string out = (dir / "run").string();
-  const Result r = jamdem::test::jamdem_with_env("JAMDEM_TEST_CPU_LACKS=avx2", "run " + tiny() + " --out " + out);
+  const Result r = jamdem_with_env("JAMDEM_TEST_CPU_LACKS=avx2", "run " + tiny() + " --out " + out);
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.output.find("needs instructions this CPU lacks: avx2"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("tools/setup on this machine builds one"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(out));
-  EXPECT_EQ(jamdem::test::jamdem_with_env("JAMDEM_TEST_CPU_LACKS=none", "keys").status, 0);
+  EXPECT_EQ(jamdem_with_env("JAMDEM_TEST_CPU_LACKS=none", "keys").status, 0);
 }
 
 TEST_F(Cli, BadProfilesAreRefusedWithTheKeyNamed) {
@@ -109,6 +110,41 @@ TEST_F(Cli, StatusDescribesARun) {
   EXPECT_NE(r.output.find("phase done"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("last checkpoint"), std::string::npos) << r.output;
   EXPECT_NE(jamdem("status " + dir.string()).status, 0);  // not a run directory
+}
+
+TEST_F(Cli, CampaignSlurmWritesTheArrayAndRefusesWhatItCannotDo) {
+  const std::string plan = write("plan.toml", "[plan]\nprofile = \"tiny.toml\"\n[axes]\nscene.seed = [1, 2, 3]\n");
+  tiny();
+  const std::string out = (dir / "campaign").string();
+  refused("campaign slurm " + plan + " --out " + out + " --time 90min", "--time '90min': give the wall-time limit");
+  refused("campaign slurm " + plan + " --out " + out + " --time 00:10:00 --signal-margin 900", "is not shorter than");
+  const Result no_sbatch =
+      jamdem_with_env("PATH=/nonexistent", "campaign slurm " + plan + " --out " + out + " --time 1:00:00 --submit");
+  EXPECT_EQ(no_sbatch.status, 2);
+  EXPECT_NE(no_sbatch.output.find("sbatch is not on PATH"), std::string::npos) << no_sbatch.output;
+  EXPECT_FALSE(fs::exists(out)) << "a refusal wrote something";
+
+  const Result r = jamdem("campaign slurm " + plan + " --out " + out + " --time 1-00:00:00 --threads 2 --partition p1");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const std::string script = read(dir / "campaign" / "slurm" / "array.sh");
+  for (const char* line : {"#SBATCH --array=0-2\n", "#SBATCH --cpus-per-task=2\n", "#SBATCH --time=1-00:00:00\n",
+                           "#SBATCH --signal=B:USR1@600\n", "#SBATCH --requeue\n", "#SBATCH --partition=p1\n",
+                           "campaign task", "jamdem-portable", "scontrol requeue"})
+    EXPECT_NE(script.find(line), std::string::npos) << line << " not in:\n" << script;
+  EXPECT_NE(r.output.find("submit it with: sbatch"), std::string::npos) << r.output;
+  const Result status = jamdem("campaign status " + out);
+  EXPECT_NE(status.output.find("3 runs: 0 done, 0 running, 0 stopped, 0 failed, 3 queued"), std::string::npos)
+      << status.output;
+}
+
+TEST_F(Cli, CampaignCommandsNameAMissingCampaignOrRun) {
+  refused("campaign status " + (dir / "none").string(), "holds no campaign (no campaign.toml)");
+  refused("campaign run " + (dir / "none.toml").string(), "cannot read plan");
+  const std::string plan = write("plan.toml", "[plan]\nprofile = \"tiny.toml\"\n[axes]\nscene.seed = [1]\n");
+  tiny();
+  ASSERT_EQ(jamdem("campaign slurm " + plan + " --out " + (dir / "c").string() + " --time 1:00:00").status, 0);
+  refused("campaign task " + (dir / "c").string() + " --run seed-9", "has no run 'seed-9'");
+  refused("campaign task " + (dir / "c").string() + " --index 5", "--index 5 is beyond the campaign's 1 runs");
 }
 
 }  // namespace
