@@ -19,7 +19,7 @@ CampaignCommands::CampaignCommands(CLI::App& app) {
 
   run_ = campaign_->add_subcommand("run", "run a plan's runs on this machine; run it again to continue");
   run_->add_option("plan", plan_, "plan (TOML)")->required();
-  run_->add_option("--out", dir_, "campaign directory; default runs/<plan name>");
+  run_->add_option("--out", dir_, "campaign directory; default runs/<plan name>-campaign");
   run_->add_option("--jobs", jobs_, "runs at a time (default: cores / threads)")->check(CLI::PositiveNumber);
   run_->add_option("--threads", threads_, "threads per run (default: the plan's, else 1)")->check(CLI::PositiveNumber);
   run_->add_option("--progress", pool_.progress_every_s, "seconds between progress lines (default 10)")
@@ -84,7 +84,8 @@ int CampaignCommands::run() {
   // run and slurm: expand and check the plan before anything is written.
   const Plan plan = load_plan(plan_);
   if (*slurm_) check_slurm_options(slurm_options_);
-  if (dir_.empty()) dir_ = (fs::path("runs") / fs::path(plan_).stem()).string();
+  // Not runs/<name>: that is where `jamdem run` puts the profile of that name.
+  if (dir_.empty()) dir_ = (fs::path("runs") / (fs::path(plan_).stem().string() + "-campaign")).string();
   Campaign c = open_campaign(plan, dir_, add_);
   if (threads_ > 0) c.threads = threads_;
   if (*slurm_) {
