@@ -9,13 +9,17 @@ namespace jamdem {
 namespace {
 
 // Wrap a reduced coordinate back into [0, 1), counting the image crossed.
-// s - 1 and s + 1 are exact here (Sterbenz), so wrapping loses nothing.
-// Written as selects, not branches, so that the integration loop vectorises.
+// s - 1 is exact for s in [1, 2) (Sterbenz); s + 1 for s in [-1, 0) rounds
+// by 2^-54 at most, and for s in [-2^-54, 0) it rounds to 1: then s stays
+// in its image as 0 (off by |s|; counting the crossing as well would put it
+// off by a box length). Written as selects, not branches, so that the
+// integration loop vectorises.
 inline void wrap(double& s, std::int32_t& image) {
   const bool above = s >= 1.0, below = s < 0.0;
   double w = above ? s - 1.0 : below ? s + 1.0 : s;
-  w = w >= 1.0 ? 0.0 : w;  // s was -tiny: s + 1 rounded to 1
-  image += static_cast<std::int32_t>(above) - static_cast<std::int32_t>(below);
+  const bool rounded = w >= 1.0;
+  w = rounded ? 0.0 : w;
+  image += static_cast<std::int32_t>(above) - static_cast<std::int32_t>(below && !rounded);
   s = w;
 }
 

@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "src/frame.hpp"
 #include "tests/support.hpp"
 
 namespace jamdem::test {
@@ -30,6 +31,22 @@ TEST(AffineStep, ReducedPositionsFixedAndBoxExactAtXXXXS) {
   EXPECT_NEAR(st.box_length(dt) / expected - 1, 0.0, 4e-16);
   // The strain itself is resolved: about 2e-11 per step at XXXXS, far above round-off.
   EXPECT_LT(st.box_length(dt), L0 * (1 - 1e-6));
+}
+
+TEST(AffineStep, ATinyStepAcrossTheBoundaryKeepsTheUnwrappedPosition) {
+  // From s = 0 a step of -2^-60 lands at s + 1 = 1 after rounding: the
+  // wrapped coordinate is 0 again, so the image must not change either.
+  const Profile profile = reduced_profile();
+  State st = hand_built({1.0, 1.0}, {0.0, 0.25, 0.25, 0.5, 0.75, 0.75}, 40.0, 1.0);
+  st.strain_rate = 0;
+  const double step = -0x1p-60;
+  st.particles.dsx[0] = step;
+  Engine engine(profile, st);
+  engine.advance(false);
+  const Frame f = frame_of(st.particles, nullptr);
+  EXPECT_NEAR(f.position[0][0], step, 0x1p-53);  // unwrapped, in box lengths
+  EXPECT_GE(st.particles.sx[st.particles.index_of_id()[0]], 0.0);
+  EXPECT_LT(st.particles.sx[st.particles.index_of_id()[0]], 1.0);
 }
 
 TEST(AffineStep, BoxLengthCarriesNoAccumulatedRounding) {
