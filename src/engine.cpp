@@ -69,6 +69,7 @@ void Engine::run(std::int64_t count, bool measure_last) {
   tallies_.resize(static_cast<std::size_t>(omp_get_max_threads()));
   Failure failure = Failure::None;
   std::int64_t done = 0;
+  double failed_moved2 = 0;  // the displacement the failing step saw (moved2_ is the last block's)
 #pragma omp parallel
   {
     const int team = omp_get_num_threads();
@@ -84,7 +85,7 @@ void Engine::run(std::int64_t count, bool measure_last) {
       const Failure f = !(moved < 0.25 * L) ? Failure::BlowUp : L < 2 * range_ ? Failure::BoxTooSmall : Failure::None;
       if (f != Failure::None) {
 #pragma omp master
-        failure = f, done = k;
+        failure = f, done = k, failed_moved2 = moved2;
         break;
       }
       // A list built by another team (the thread count changed) has the
@@ -126,8 +127,8 @@ void Engine::run(std::int64_t count, bool measure_last) {
   if (failure == Failure::BlowUp) {
     const Particles& p = state_.particles;
     throw BlowUp("the state blew up before step " + std::to_string(state_.step) + ": " +
-                 (std::isfinite(moved2_) ? "a particle moved a quarter of the box since the last neighbour build"
-                                         : "positions are not finite") +
+                 (std::isfinite(failed_moved2) ? "a particle moved a quarter of the box since the last neighbour build"
+                                               : "positions are not finite") +
                  "; particles (ids) " + worst_particles(p, [&](std::size_t i) {
                    const double dx = minimum_image(p.sx[i] - list_.sx0[i]), dy = minimum_image(p.sy[i] - list_.sy0[i]),
                                 dz = minimum_image(p.sz[i] - list_.sz0[i]);

@@ -17,7 +17,8 @@ add_executable(jamdem_tests
   test_events.cpp
   test_snapshots.cpp
   test_analysis.cpp
-  test_thread_tuner.cpp)
+  test_thread_tuner.cpp
+  test_blow_up.cpp)
 target_link_libraries(jamdem_tests PRIVATE jamdem_core GTest::gtest_main)
 target_compile_definitions(jamdem_tests PRIVATE JAMDEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                                                 JAMDEM_BINARY="$<TARGET_FILE:jamdem>")
