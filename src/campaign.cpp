@@ -226,11 +226,18 @@ class Driver {
     const bool measure = last < limit;
     const auto block_start = Clock::now();
     const std::int64_t block_steps = measure ? last - st_.step + 1 : limit - st_.step;
-    engine_.run(block_steps, measure);
+    // Overlaps are checked in every phase, not only on rows (mix, fast
+    // compression and relax have none): the block that passes a multiple of
+    // kOverlapCheck steps measures its last step for it. A measured step
+    // costs about six plain ones (N = 1000, one thread): measuring every
+    // block cost 1.5% of the stepping (measured), one in ten about 0.15%.
+    constexpr std::int64_t kOverlapCheck = 10 * kBlock;
+    const bool check = measure || (st_.step + block_steps) / kOverlapCheck != st_.step / kOverlapCheck;
+    engine_.run(block_steps, check);
+    if (check) engine_.check_overlaps(0.5);
     if (adapt_threads_) adapt_threads(block_steps, seconds_since(block_start));
     try {
       if (measure) {
-        engine_.check_overlaps(0.5);
         last_ = observe(profile_, engine_, st_.series);
         series_.append(last_);
         st_.series.rows = series_.rows();
