@@ -21,7 +21,7 @@ struct Key {
 
 // Every key a profile may hold. Defaults are the paper's simulation values.
 const Key kKeys[] = {
-    {"scene.particles", Kind::Integer, "1000", "number of spheres N (>= 2)"},
+    {"scene.particles", Kind::Integer, "1000", "number of spheres N (2 to 2^25)"},
     {"scene.size_ratio", Kind::Real, "2.0", "polydispersity w = d_max / d_min (>= 1)"},
     {"scene.distribution", Kind::String, "\"uniform\"",
      "diameter distribution: \"uniform\" in [d_min, d_max], or \"bidisperse\" (half each)"},
@@ -216,9 +216,18 @@ Profile parse_profile(const std::string& text, const std::string& source,
   Profile p;
   p.source = source;
   Scene& s = p.scene;
+  // The neighbour lists (kernels/neighbours.hpp) offset their entries in
+  // 32 bits: 2^32 - 1 entries in all, CSR and sliced-ELL alike. A particle
+  // lists the others within sigma_ij + skin: for uncorrelated positions at
+  // phi, 8 phi <(sigma_ij + skin)^3> / <d^3> of them, below 64 phi (skin <
+  // <d> and Minkowski's inequality, for any size distribution). Allowing
+  // twice that, for the contact shell of a packing and the sliced form's
+  // padding, 128 entries a particle fit 2^25 particles.
+  constexpr std::int64_t kMaxParticles = std::int64_t{1} << 25;
   s.particles = t.at_path("scene.particles").value<std::int64_t>().value();
-  check.require(s.particles >= 2 && s.particles <= (std::int64_t{1} << 31), "scene.particles",
-                "must be between 2 and 2^31 (got " + std::to_string(s.particles) + ")");
+  check.require(s.particles >= 2 && s.particles <= kMaxParticles, "scene.particles",
+                "must be between 2 and " + std::to_string(kMaxParticles) + " (2^25: the neighbour lists' 32-bit " +
+                    "offsets hold about 128 entries a particle for that many; got " + std::to_string(s.particles) + ")");
   s.size_ratio = number(t, "scene.size_ratio");
   check.require(s.size_ratio >= 1, "scene.size_ratio", "must be at least 1 (d_max / d_min)");
   s.distribution = t.at_path("scene.distribution").value<std::string>().value();

@@ -49,6 +49,17 @@ TEST(Profile, SetOverridesAnyKey) {
   EXPECT_DOUBLE_EQ(q.protocol.rate, 2e-5);  // a number with a sign: decompression
 }
 
+TEST(Profile, ParticleCountFitsTheNeighbourListsIndexWidths) {
+  // 32-bit list offsets hold 2^32 - 1 entries: 2^25 particles at the 128
+  // entries a particle the profile check allows for (src/profile.cpp).
+  EXPECT_EQ(error_of("[scene]\nparticles = 33554432\n"), "(no error)");
+  for (const char* n : {"33554433", "2147483648"}) {
+    const std::string e = error_of(std::string("[scene]\nparticles = ") + n + "\n");
+    EXPECT_NE(e.find("'scene.particles' must be between 2 and 33554432"), std::string::npos) << e;
+    EXPECT_NE(e.find("32-bit"), std::string::npos) << e;
+  }
+}
+
 TEST(Profile, BadInputNamesTheKeyAndTheFix) {
   EXPECT_NE(error_of("[scene]\nparticle = 5\n").find("unknown key 'scene.particle'"), std::string::npos);
   EXPECT_NE(error_of("[scene]\nparticle = 5\n").find("scene.particles"), std::string::npos);  // the fix
