@@ -4,6 +4,7 @@
 // the Morton rank of their cell (ties broken by id, so the order is a function
 // of positions and ids alone, whatever order the particles were in before:
 // a resumed run rebuilds exactly the order an uninterrupted one has).
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -20,10 +21,10 @@ struct CellGrid {
   static int cells_per_axis(double L, double range);
   // (Re)compute the Morton ranks when the grid size changes.
   void resize(int cells);
-  int cell_of(double s) const {
-    int c = static_cast<int>(s * n);
-    return c < n ? c : n - 1;  // s in [0, 1); guard the rounding of s * n
-  }
+  // s is in [0, 1) (the integration wraps it); clamping before the
+  // conversion guards the rounding of s * n at 1, and keeps any other value,
+  // negative, huge or NaN (max(0, NaN) is 0), from indexing outside the grid.
+  int cell_of(double s) const { return static_cast<int>(std::min(std::max(0.0, s * n), n - 1.0)); }
   std::uint32_t rank_of(double sx, double sy, double sz) const {
     return morton_rank[(static_cast<std::size_t>(cell_of(sz)) * n + cell_of(sy)) * n + cell_of(sx)];
   }

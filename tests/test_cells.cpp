@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 
 #include "kernels/cells.hpp"
 #include "kernels/neighbours.hpp"
@@ -26,6 +28,20 @@ TEST(Morton, RanksAreAPermutationOfCells) {
   std::vector<std::uint32_t> r = g.morton_rank;
   std::sort(r.begin(), r.end());
   for (std::uint32_t k = 0; k < r.size(); ++k) EXPECT_EQ(r[k], k);
+}
+
+TEST(CellGrid, EveryCoordinateHasACellInTheGrid) {
+  // Positions are in [0, 1) by the integration's wrap; whatever else comes
+  // in (a rounding of s * n, a negative or huge value, NaN) still names a cell.
+  CellGrid g;
+  g.resize(7);
+  for (const double s : {0.0, 0.5, std::nextafter(1.0, 0.0), 1.0, 3.5, -1e-300, -0.2, -5.0, 1e300, -1e300,
+                         std::numeric_limits<double>::quiet_NaN()}) {
+    EXPECT_GE(g.cell_of(s), 0) << s;
+    EXPECT_LT(g.cell_of(s), g.n) << s;
+  }
+  EXPECT_EQ(g.cell_of(std::nextafter(1.0, 0.0)), 6);
+  EXPECT_EQ(g.cell_of(0.5), 3);
 }
 
 TEST(Morton, ReorderSortsByCellThenIdAndKeepsEveryParticle) {
