@@ -128,15 +128,25 @@ void write_dataset(hid_t file, const char* name, hid_t type, hsize_t n, const vo
   h5::check(H5Dwrite(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data), std::string("write ") + name);
 }
 
-// Read a dataset of length n (or, for n = kAnyLength, whatever length it has).
-constexpr std::size_t kAnyLength = ~std::size_t{0};
-template <class T>
-std::vector<T> read_dataset(hid_t file, const char* name, hid_t type, std::size_t n) {
-  h5::Handle ds(h5::check(H5Dopen2(file, name, H5P_DEFAULT), std::string("open dataset ") + name), H5Dclose);
+// The number of elements a dataset holds, from its shape.
+std::size_t dataset_length(hid_t ds) {
   h5::Handle space(h5::check(H5Dget_space(ds), "dataspace"), H5Sclose);
-  const auto stored = static_cast<std::size_t>(H5Sget_simple_extent_npoints(space));
-  if (n == kAnyLength) n = stored;
-  if (stored != n) throw CheckpointError(std::string("dataset ") + name + " has the wrong length");
+  return static_cast<std::size_t>(H5Sget_simple_extent_npoints(space));
+}
+
+h5::Handle open_dataset(hid_t file, const char* name) {
+  return h5::Handle(h5::check(H5Dopen2(file, name, H5P_DEFAULT), std::string("open dataset ") + name), H5Dclose);
+}
+
+// Read a dataset of length n (or, with `at_most`, of any length up to n),
+// checking its shape before allocating anything.
+template <class T>
+std::vector<T> read_dataset(hid_t file, const char* name, hid_t type, std::size_t n, bool at_most = false) {
+  const h5::Handle ds = open_dataset(file, name);
+  const std::size_t stored = dataset_length(ds);
+  if (stored != n && !(at_most && stored < n))
+    throw CheckpointError(std::string("dataset ") + name + " has the wrong length");
+  n = stored;
   if (n == 0) return {};
   std::vector<T> v(n);
   h5::check(H5Dread(ds, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()),
@@ -232,7 +242,13 @@ State read_checkpoint(const fs::path& file_path, const std::string& profile) {
     const std::string stored_profile = read_text_attribute(file, "profile");
     if (stored_profile != profile)
       throw CheckpointError("it belongs to another profile than RUN/profile.toml");
+    // Nothing is sized from the particle count before a dataset's shape
+    // confirms it (read_dataset checks each one's): a garbled count is then
+    // a CheckpointError, and a resume falls back to the previous checkpoint,
+    // where a failed allocation would abort it.
     const auto n = static_cast<std::size_t>(read_attribute<std::int64_t>(file, "particles", H5T_NATIVE_INT64));
+    if (dataset_length(open_dataset(file, kRealNames[0])) != n)
+      throw CheckpointError("its particle count does not match its datasets (the file is corrupted)");
     State st;
     Particles& p = st.particles;
     p.resize(n);  // id order: id[i] = i
@@ -247,7 +263,7 @@ State read_checkpoint(const fs::path& file_path, const std::string& profile) {
       std::copy(v.begin(), v.end(), images[k]->begin());
     }
     const auto rng = read_dataset<std::uint64_t>(file, "rng", H5T_NATIVE_UINT64, 4);
-    for (const auto& [name, v] : memory_arrays(st)) *v = read_dataset<double>(file, name, H5T_NATIVE_DOUBLE, kAnyLength);
+    for (const auto& [name, v] : memory_arrays(st)) *v = read_dataset<double>(file, name, H5T_NATIVE_DOUBLE, n, true);
     st.rng.set_state({rng[0], rng[1], rng[2], rng[3]});
     auto integer = [&](const char* k) { return read_attribute<std::int64_t>(file, k, H5T_NATIVE_INT64); };
     auto real = [&](const char* k) { return read_attribute<double>(file, k, H5T_NATIVE_DOUBLE); };

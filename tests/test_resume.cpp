@@ -3,6 +3,7 @@
 // stopped; graceful signals; corrupted checkpoints; the one-writer lock.
 #include <gtest/gtest.h>
 #include <fcntl.h>
+#include <hdf5.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sys/wait.h>
@@ -173,7 +174,7 @@ TEST_F(Resume, SigtermAndSigintCheckpointAndExitCleanly) {
 
 TEST_F(Resume, CorruptedOrTruncatedNewestCheckpointFallsBackToThePrevious) {
   ASSERT_EQ(run("reference"), 0) << read_file(log);
-  for (const std::string damage : {"garble", "truncate"}) {
+  for (const std::string damage : {"garble", "truncate", "size"}) {
     Process p = start({"run", profile.string(), "--out", (dir / damage).string()}, 2, log);
     wait_for(dir / damage, "phase compression");
     ::kill(p.pid, SIGKILL);
@@ -187,6 +188,13 @@ TEST_F(Resume, CorruptedOrTruncatedNewestCheckpointFallsBackToThePrevious) {
     const auto size = fs::file_size(newest);
     if (damage == "truncate") {
       fs::resize_file(newest, size / 2);
+    } else if (damage == "size") {  // a particle count no allocation can hold, in an intact file
+      const hid_t file = H5Fopen(newest.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+      const hid_t count = H5Aopen(file, "particles", H5P_DEFAULT);
+      const std::int64_t garbled = std::int64_t{1} << 40;  // 8 TB an array
+      ASSERT_GE(H5Awrite(count, H5T_NATIVE_INT64, &garbled), 0);
+      H5Aclose(count);
+      H5Fclose(file);
     } else {
       std::fstream f(newest, std::ios::in | std::ios::out | std::ios::binary);
       f.seekp(static_cast<std::streamoff>(size / 4));  // the middle half: particle data
