@@ -159,6 +159,29 @@ void BM_Integrate(benchmark::State& state) {
   per_particle(state, s.st.particles.size());
 }
 
+// Rattlers long cooled by the background damping: no contacts, and reduced
+// displacements deep in the subnormal range, where a campaign's rattlers
+// would linger without the integration's flush (kernels/integrate.cpp;
+// issue 15). Without it every pass here works on subnormals; with it the
+// first pass sets them to 0.
+void BM_IntegrateSubnormalRattlers(benchmark::State& state) {
+  Setup s(state.range(0));
+  const double L = s.st.box_length(s.engine.dt());
+  const int threads = static_cast<int>(state.range(1));
+  Listed l(s, threads);
+  Particles& p = s.st.particles;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double tiny = (i % 2 ? 1e-310 : -1e-310) * static_cast<double>(1 + i % 16);
+    p.dsx[i] = tiny, p.dsy[i] = -tiny, p.dsz[i] = 0.5 * tiny;
+    p.fx[i] = p.fy[i] = p.fz[i] = 0;
+  }
+  for (auto _ : state) {
+#pragma omp parallel num_threads(threads)
+    integrate(p, l.list, l.packed, 1, L, s.engine.dt(), s.profile.scene.material.background_viscosity);
+  }
+  per_particle(state, p.size());
+}
+
 // The full step as the engine runs it (one parallel region per 100 steps).
 void BM_Step(benchmark::State& state) {
   Setup s(state.range(0));
@@ -206,6 +229,7 @@ BENCHMARK(BM_CellsAndMortonOrder)->Apply(sizes);
 BENCHMARK(BM_NeighbourListBuild)->Apply(sizes);
 BENCHMARK(BM_ContactForces)->Apply(sizes);
 BENCHMARK(BM_Integrate)->Apply(sizes);
+BENCHMARK(BM_IntegrateSubnormalRattlers)->Apply(sizes);
 BENCHMARK(BM_Step)->Apply(sizes);
 BENCHMARK(BM_Observables)->Apply(sizes);
 BENCHMARK(BM_Checkpoint)->ArgsProduct({{1000, 3375, 27000, 85184}, {1}})->ArgNames({"N", "threads"})

@@ -23,6 +23,22 @@ inline void wrap(double& s, std::int32_t& image) {
   s = w;
 }
 
+// A particle without contacts (a rattler) loses its velocity to the
+// background damping geometrically, ds -> keep ds a step. Left alone, its ds
+// would pass into the subnormal range (below 2^-1022) and stay there for 1e5
+// steps and more, where arithmetic takes microcode assists on many x86 cores
+// (issue 15: campaigns at half speed). So the integration sets a displacement
+// below kAtRest to exactly 0: by the arithmetic alone, so alike on every
+// thread count, ISA path and resume (FTZ/DAZ modes would have to be set on
+// every thread of every team, and exist on some machines only).
+// kAtRest = 2^-511, the square root of the smallest normal: a displacement at
+// or above it, times another or times any factor of at least 2^-511 (keep,
+// L/dt, the dashpot's gamma, in any sane units), is normal. And it is far
+// below what a position resolves: for s >= 2^-458 half an ulp is at least
+// 2^-511, so s + ds rounds back to s, and the flush moves no particle.
+constexpr double kAtRest = 0x1p-511;
+inline double at_rest_to_zero(double ds) { return std::abs(ds) < kAtRest ? 0.0 : ds; }
+
 template <bool Measure>
 double step(Particles& p, const NeighbourList& list, PackedParticles& packed, int buffer, double L, double dt,
             double gamma_b, Velocities* v) {
@@ -56,9 +72,9 @@ double step(Particles& p, const NeighbourList& list, PackedParticles& packed, in
     const double a = 0.5 * gamma_b * dt * inv_mass[i];
     const double keep = (1 - a) / (1 + a);
     const double push = inv_mass[i] * dt2_over_L / (1 + a);
-    const double ux = keep * dsx[i] + push * fx[i];
-    const double uy = keep * dsy[i] + push * fy[i];
-    const double uz = keep * dsz[i] + push * fz[i];
+    const double ux = at_rest_to_zero(keep * dsx[i] + push * fx[i]);
+    const double uy = at_rest_to_zero(keep * dsy[i] + push * fy[i]);
+    const double uz = at_rest_to_zero(keep * dsz[i] + push * fz[i]);
     if constexpr (Measure) {
       v->x[i] = v_scale * (ux + dsx[i]);
       v->y[i] = v_scale * (uy + dsy[i]);

@@ -29,6 +29,35 @@ TEST(Conservation, MomentumStaysAtRoundOff) {
   EXPECT_LT(std::abs(px) + std::abs(py) + std::abs(pz), 1e-12 * scale);
 }
 
+TEST(Conservation, ARattlerComesToRestWithoutEverHoldingASubnormal) {
+  // Without contacts the background damping takes ds to keep^n ds: left
+  // alone it would pass through the subnormal range and linger there (issue
+  // 15); the integration sets it to exactly 0 first.
+  const Profile profile = reduced_profile({"contact.background_viscosity=1.0"});  // keep = 0.94
+  State st = hand_built({1.0, 1.0}, {0.25, 0.25, 0.25, 0.75, 0.75, 0.75}, 40.0, 1.0);
+  st.strain_rate = 0;
+  Particles& p = st.particles;
+  p.dsx[0] = 1e-3, p.dsy[0] = -2e-4, p.dsz[0] = 3e-9;
+  p.dsx[1] = -1e-5;
+  Engine engine(profile, st);
+  const auto at_rest = [&] {
+    for (auto* a : {&p.dsx, &p.dsy, &p.dsz})
+      for (double v : *a)
+        if (v != 0) return false;
+    return true;
+  };
+  int steps = 0;
+  for (; steps < 50000 && !at_rest(); ++steps) {
+    engine.advance(true);
+    const Velocities& v = engine.velocities();
+    const AlignedVector<double>* held[] = {&p.sx, &p.sy, &p.sz, &p.dsx, &p.dsy, &p.dsz, &v.x, &v.y, &v.z};
+    for (const auto* a : held)
+      for (double x : *a) ASSERT_NE(std::fpclassify(x), FP_SUBNORMAL) << "step " << steps;
+  }
+  EXPECT_TRUE(at_rest()) << "after " << steps << " steps";
+  EXPECT_GT(steps, 1000);  // it did decay, over 150 decades
+}
+
 // Total energy E_k + E_p of an undamped packing at a fixed box, over time.
 std::vector<double> energy_trace(double dt_over_tc, double duration_in_tc) {
   const Profile compress = reduced_profile({"scene.particles=300", "scene.seed=3"});
