@@ -18,6 +18,7 @@ add_executable(jamdem_tests
   test_snapshots.cpp
   test_analysis.cpp
   test_thread_tuner.cpp
+  test_blow_up.cpp
   test_plan.cpp
   test_campaign.cpp
   test_portable.cpp)
