@@ -55,4 +55,5 @@ set_tests_properties(outputs.XdmfAndFigures PROPERTIES ${test_environment})
 # one-minute limit, requeues itself, and ends bitwise equal to the local pool.
 add_test(NAME slurm.CampaignArrayRequeuesItselfToTheEnd
          COMMAND ${CMAKE_SOURCE_DIR}/tests/slurm/test-campaign-requeue $<TARGET_FILE:jamdem> ${CMAKE_SOURCE_DIR})
-set_tests_properties(slurm.CampaignArrayRequeuesItselfToTheEnd PROPERTIES TIMEOUT 900 ${test_environment})
+# COST: start it first, so that the rest of the suite runs beside it.
+set_tests_properties(slurm.CampaignArrayRequeuesItselfToTheEnd PROPERTIES TIMEOUT 900 COST 10000 ${test_environment})
