@@ -164,20 +164,21 @@ class Driver {
  private:
   double phi_at(std::int64_t step) const { return solid_ / std::pow(st_.box_length_at(step, dt_), 3); }
   double phi() const { return phi_at(st_.step); }
+  // +1 where the compression raises phi, -1 where a decompression lowers it.
+  double phi_direction() const { return profile_.protocol.rate < 0 ? 1 : -1; }
 
   // Is a series row due at `step` of the compression phase?
   bool output_due(std::int64_t step) const {
     if (st_.phase != Phase::Compression) return false;
     const std::int64_t in_phase = step - st_.phase_start_step;
     if (in_phase == 0 || in_phase == st_.phase_steps - 1) return true;
-    const double sign = profile_.protocol.rate < 0 ? 1 : -1;
-    return sign * (phi_at(step) - st_.series.next_output_phi) >= 0;
+    return phi_direction() * (phi_at(step) - st_.series.next_output_phi) >= 0;
   }
 
   // The first multiple of `every` from phi_start beyond `phi`, in the
   // direction of the compression (or decompression).
   double next_level(double phi, double every) const {
-    const double sign = profile_.protocol.rate < 0 ? 1 : -1;
+    const double sign = phi_direction();
     const double levels = std::floor(sign * (phi - profile_.protocol.phi_start) / every + 1e-9) + 1;
     return profile_.protocol.phi_start + sign * every * levels;
   }
@@ -199,8 +200,7 @@ class Driver {
     }
     if (when.events && d.ended)
       d.ended->snapshot_after = snapshots_.write(m, row, st_.particles, "after_event", st_.events.events - 1);
-    const double sign = profile_.protocol.rate < 0 ? 1 : -1;
-    if (when.every_phi > 0 && !st_.events.active && (m.count == 0 || sign * (row.phi - m.next_phi) >= 0)) {
+    if (when.every_phi > 0 && !st_.events.active && (m.count == 0 || phi_direction() * (row.phi - m.next_phi) >= 0)) {
       if (!taken_at(row.step)) snapshots_.write(m, row, st_.particles, "phi", -1);
       m.next_phi = next_level(row.phi, when.every_phi);
     }

@@ -27,7 +27,6 @@ class Handle {
     return *this;
   }
   ~Handle() { reset(); }
-  hid_t get() const { return id_; }
   operator hid_t() const { return id_; }
   bool valid() const { return id_ >= 0; }
   hid_t release() { return std::exchange(id_, -1); }

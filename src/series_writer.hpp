@@ -45,7 +45,6 @@ class SeriesWriter {
   // Flush to the operating system; `durable` also waits for the disk.
   void flush(bool durable = false);
   std::int64_t rows() const { return series_.rows; }
-  std::int64_t events() const { return events_.rows; }
 
  private:
   struct Column {
