@@ -228,6 +228,10 @@ TEST_F(Resume, OneWriterPerRunDirectory) {
   EXPECT_NE(start({"run", profile.string(), "--overwrite", "--out", (dir / "busy").string()}, 1, second_log).wait(), 0);
   EXPECT_NE(read_file(second_log).find("another jamdem (pid " + std::to_string(p.pid) + ")"), std::string::npos)
       << read_file(second_log);
+  // "phase mix" is logged just before the step-0 checkpoint: kill only once
+  // it exists, so that there is something to resume.
+  for (int k = 0; k < 3000 && list_checkpoints(dir / "busy").empty(); ++k)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
   ::kill(p.pid, SIGKILL);  // leaves a stale lock file behind
   p.wait();
   EXPECT_TRUE(fs::exists(dir / "busy" / "lock"));
