@@ -18,7 +18,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const char* const kOwnFiles[] = {"profile.toml", "log.txt", "series.h5", "status.toml"};
+const char* const kOwnFiles[] = {"profile.toml", "log.txt", "series.h5", "status.toml", "summary.toml"};
 const char* const kProfile = "profile.toml";
 
 }  // namespace
@@ -41,6 +41,7 @@ RunDirectory::RunDirectory(const fs::path& path, Mode mode) : path_(path) {
     for (const char* name : kOwnFiles) fs::remove(path / name, ec);
     for (const fs::path& c : list_checkpoints(path)) fs::remove(c, ec);
     SnapshotWriter::remove_all(path);
+    fs::remove_all(path / "plots", ec);  // tools/plot.py's figures of the run replaced
   } else {
     if (!exists && !fs::create_directories(path, ec))
       throw RunDirectoryError("cannot create run directory '" + path.string() + "': " + ec.message() +

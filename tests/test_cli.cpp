@@ -90,6 +90,20 @@ TEST_F(Cli, ExistingRunDirectoryIsNotTouched) {
   EXPECT_EQ(read(dir / "run" / "series.h5"), "precious");
 }
 
+TEST_F(Cli, OverwriteReplacesEveryOutputOfTheRunAndNothingElse) {
+  const std::string out = (dir / "run").string();
+  ASSERT_EQ(jamdem("run " + tiny() + " --out " + out).status, 0);
+  fs::create_directories(dir / "run" / "plots");
+  write("run/plots/overview.png", "old figure");
+  write("run/notes.txt", "mine");
+  ASSERT_TRUE(fs::exists(dir / "run" / "summary.toml"));
+  ASSERT_EQ(jamdem("run " + tiny() + " --set protocol.phi_end=0.555 --overwrite --out " + out + " --threads 1").status, 0);
+  EXPECT_FALSE(fs::exists(dir / "run" / "plots")) << "the old run's figures were left behind";
+  EXPECT_NE(read(dir / "run" / "summary.toml").find("rows"), std::string::npos);  // the new run's
+  EXPECT_NE(read(dir / "run" / "profile.toml").find("phi_end = 0.555"), std::string::npos);
+  EXPECT_EQ(read(dir / "run" / "notes.txt"), "mine");
+}
+
 TEST_F(Cli, BlowUpIsCaughtAndNamedAndTheLastCheckpointKept) {
   // dt = 0.7 t_c is beyond even the two-sphere limit (2/pi t_c): collisions explode.
   const Result r = jamdem("run " + tiny() + " --set numerics.dt_over_tc=0.7 --set numerics.force_dt=true --out " +
