@@ -62,7 +62,9 @@ set(JAMDEM_CORE_SOURCES
   src/checkpoint.cpp
   src/signals.cpp
   src/status.cpp
-  src/campaign.cpp
+  src/run.cpp
+  src/phase_plan.cpp
+  src/driver.cpp
   src/bench.cpp
   src/events.cpp
   src/frame.cpp

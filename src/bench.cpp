@@ -8,8 +8,8 @@
 #include <functional>
 #include <iostream>
 
-#include "src/campaign.hpp"
 #include "src/checkpoint.hpp"
+#include "src/run.hpp"
 
 namespace jamdem {
 
@@ -38,7 +38,7 @@ State prepared_state(const Profile& profile, double phi_target, const fs::path& 
   if (!fs::exists(state_file)) {
     std::cerr << "bench: preparing the state (once; cached in " << state_file << ")\n";
     const fs::path prep_run = cache / ("prepare-" + std::to_string(key));
-    run_campaign(prepare, prep_run, true);
+    start_run(prepare, prep_run, true);
     fs::create_directories(state_file.parent_path());
     fs::copy_file(list_checkpoints(prep_run).front(), state_file, fs::copy_options::overwrite_existing);
     fs::remove_all(prep_run);
@@ -60,7 +60,7 @@ double run_bench(const Profile& profile, const BenchOptions& o) {
   const State prepared = prepared_state(profile, o.phi, o.state);
   const fs::path cache = fs::temp_directory_path() / "jamdem-bench";
   std::vector<double> rates;
-  CampaignResult res;
+  RunResult res;
   for (int r = 0; r < o.repeat; ++r) {
     const fs::path run = cache / ("timed-" + std::to_string(::getpid()));
     res = time_compression(profile, prepared, run, o.steps);

@@ -7,8 +7,8 @@
 #include <sstream>
 #include <toml++/toml.h>
 
-#include "src/campaign.hpp"
 #include "src/durable.hpp"
+#include "src/phase_plan.hpp"
 #include "src/run_directory.hpp"
 #include "src/state.hpp"
 

@@ -9,8 +9,8 @@
 
 #include "src/analysis.hpp"
 #include "src/build_isa.hpp"
-#include "src/campaign.hpp"
 #include "src/checkpoint.hpp"
+#include "src/run.hpp"
 #include "src/run_directory.hpp"
 #include "src/signals.hpp"
 
@@ -61,14 +61,14 @@ int run_task(const Campaign& c, const CampaignRun& r) {
   int exit = kTaskDone;
   try {
     const RunOptions options{false};  // the campaign fixes the threads: no adapting
-    CampaignResult result;
+    RunResult result;
     if (!list_checkpoints(run).empty()) {
-      result = resume_campaign(run, options);
+      result = resume_run(run, options);
     } else {
       // Nothing to resume: a run killed before its first checkpoint starts again.
       std::error_code ec;
       const bool leftovers = fs::exists(run, ec) && !fs::is_empty(run, ec);
-      result = run_campaign(parse_profile(r.profile, (c.dir / "profiles" / (r.name + ".toml")).string()), run,
+      result = start_run(parse_profile(r.profile, (c.dir / "profiles" / (r.name + ".toml")).string()), run,
                             leftovers, options);
     }
     if (result.stopped_by) {

@@ -8,9 +8,9 @@
 
 #include "src/analysis.hpp"
 #include "src/bench.hpp"
-#include "src/campaign.hpp"
 #include "src/campaign_cli.hpp"
 #include "src/profile.hpp"
+#include "src/run.hpp"
 #include "src/status.hpp"
 
 namespace fs = std::filesystem;
@@ -93,7 +93,7 @@ int main(int argc, char** argv) {
     // Without a fixed thread count the run adapts it to a shared machine.
     const jamdem::RunOptions options{threads == 0 && std::getenv("OMP_NUM_THREADS") == nullptr};
     if (*resume) {
-      jamdem::resume_campaign(run_dir, options);
+      jamdem::resume_run(run_dir, options);
       return 0;
     }
     if (profile_path.empty()) profile_path = default_profile();
@@ -105,7 +105,7 @@ int main(int argc, char** argv) {
       return 0;
     }
     if (out.empty()) out = (fs::path("runs") / fs::path(profile_path).stem()).string();
-    jamdem::run_campaign(profile, out, overwrite, options);
+    jamdem::start_run(profile, out, overwrite, options);
   } catch (const std::exception& e) {
     std::cerr << "jamdem: error: " << e.what() << '\n';
     return 2;

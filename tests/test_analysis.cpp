@@ -6,7 +6,7 @@
 #include <toml++/toml.h>
 
 #include "src/analysis.hpp"
-#include "src/campaign.hpp"
+#include "src/run.hpp"
 #include "src/series_writer.hpp"
 
 namespace jamdem::test {
@@ -72,7 +72,7 @@ TEST(Analysis, EachEventsShiftOfTheJammingDensity) {
 
 TEST(Analysis, ShortRealRun) {
   const fs::path out = fs::temp_directory_path() / ("jamdem-analysis-" + std::to_string(::getpid()));
-  run_campaign(parse_profile("[scene]\nparticles = 400\n[protocol]\nmix_time = 20.0\nprepare_rate = -1e-2\n"
+  start_run(parse_profile("[scene]\nparticles = 400\n[protocol]\nmix_time = 20.0\nprepare_rate = -1e-2\n"
                              "relax_time = 20.0\nphi_start = 0.62\nphi_end = 0.70\nrate = -1e-3\n"
                              "[output]\nevery_phi = 2e-4\nprogress_every_s = 1000.0\n",
                              "<analysis test>"),

@@ -7,10 +7,10 @@
 #include <limits>
 #include <regex>
 
-#include "src/campaign.hpp"
 #include "src/checkpoint.hpp"
 #include "src/material.hpp"
 #include "src/prepare.hpp"
+#include "src/run.hpp"
 #include "src/run_directory.hpp"
 #include "src/series_writer.hpp"
 #include "tests/support.hpp"
@@ -70,7 +70,7 @@ TEST(BlowUp, AnOverlapIsCaughtInThePreparationThatHasNoOutputRows) {
   p.sz[1] = p.sz[0];
   write_checkpoint(dir, st, profile.resolved);
   try {
-    resume_campaign(dir);
+    resume_run(dir);
     FAIL() << "the overlap was never caught";
   } catch (const BlowUp& e) {
     std::smatch at;

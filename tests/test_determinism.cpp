@@ -7,7 +7,7 @@
 #include <cstring>
 #include <filesystem>
 
-#include "src/campaign.hpp"
+#include "src/run.hpp"
 #include "tests/support.hpp"
 
 namespace jamdem::test {
@@ -36,7 +36,7 @@ class Determinism : public ::testing::Test {
   fs::path base = fs::temp_directory_path() / ("jamdem-determinism-" + std::to_string(::getpid()));
   void TearDown() override { fs::remove_all(base); }
   std::map<std::string, std::vector<char>> run(const std::string& name, const std::vector<std::string>& set) {
-    run_campaign(parse_profile(kShortCampaign, "<determinism test>", set), base / name, false);
+    start_run(parse_profile(kShortCampaign, "<determinism test>", set), base / name, false);
     return read_datasets(base / name / "series.h5");
   }
   static void expect_identical(const std::map<std::string, std::vector<char>>& a,

@@ -11,8 +11,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "src/campaign.hpp"
 #include "src/h5.hpp"
+#include "src/run.hpp"
 #include "src/snapshots.hpp"
 #include "tests/support.hpp"
 
@@ -106,7 +106,7 @@ TEST_F(Snapshots, HoldPositionsDiametersAndTheDisplacementSinceThePrevious) {
 
 TEST_F(Snapshots, BracketEveryEventAndFollowThePhiSchedule) {
   const Profile profile = load_profile(JAMDEM_SOURCE_DIR "/tests/eventful.toml");
-  run_campaign(profile, dir / "run", false);
+  start_run(profile, dir / "run", false);
   const fs::path series = dir / "run" / "series.h5";
   auto column = [&](const char* name) {
     const auto bytes = read_datasets(series, "events").at(name);

@@ -1,4 +1,4 @@
-#include "src/campaign.hpp"
+#include "src/driver.hpp"
 
 #include <omp.h>
 #include <unistd.h>
@@ -6,14 +6,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
 
-#include "revision.hpp"
-#include "src/build_isa.hpp"
-#include "src/analysis.hpp"
 #include "src/checkpoint.hpp"
 #include "src/engine.hpp"
 #include "src/events.hpp"
+#include "src/format.hpp"
 #include "src/observables.hpp"
 #include "src/prepare.hpp"
 #include "src/run_directory.hpp"
@@ -25,74 +22,18 @@
 
 namespace jamdem {
 
-namespace fs = std::filesystem;
-
 namespace {
 
 using Clock = std::chrono::steady_clock;
 
-std::string format(const char* fmt, auto... args) {
-  char buf[512];
-  std::snprintf(buf, sizeof buf, fmt, args...);
-  return buf;
-}
-
 double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-// Steps to strain a box at volumetric rate edot_v from phi0 to phi1
-// (V ~ 1/phi, so edot_v t = -ln(phi1/phi0)).
-std::int64_t steps_between(double phi0, double phi1, double rate, double dt) {
-  return static_cast<std::int64_t>(std::ceil(-std::log(phi1 / phi0) / (rate * dt)));
-}
+}  // namespace
 
-struct PhasePlan {
-  Phase phase;
-  double rate;
-  std::int64_t steps;
-};
-
-// The protocol's phases, indexed by Phase.
-std::vector<PhasePlan> plan(const Profile& p) {
-  const Protocol& pr = p.protocol;
-  const double dt = p.dt(), tc = p.contact_time();
-  return {
-      {Phase::Mix, 0.0, static_cast<std::int64_t>(std::ceil(pr.mix_time * tc / dt))},
-      {Phase::FastCompression, pr.prepare_rate, steps_between(pr.phi_prepare, pr.phi_start, pr.prepare_rate, dt)},
-      {Phase::Relax, 0.0, static_cast<std::int64_t>(std::ceil(pr.relax_time * tc / dt))},
-      {Phase::Compression, pr.rate, steps_between(pr.phi_start, pr.phi_end, pr.rate, dt)},
-  };
-}
-
-SeriesAttributes attributes(const Profile& p, const State& st) {
-  const Scene& s = p.scene;
-  const Collision small = collision(s.material, s.d_min(), s.d_min());
-  SeriesAttributes a;
-  a.numbers = {{"stiffness", s.material.stiffness},
-               {"viscosity", s.material.viscosity},
-               {"background_viscosity", s.material.background_viscosity},
-               {"mean_diameter", s.mean_diameter},
-               {"density", s.material.density},
-               {"size_ratio", s.size_ratio},
-               {"m3", third_moment(st.particles)},
-               {"contact_time", small.contact_time},
-               {"restitution", small.restitution},
-               {"dt", p.dt()},
-               {"K0", p.output.elastic_K0},
-               {"rate", p.protocol.rate}};
-  a.integers = {{"particles", s.particles}, {"seed", static_cast<std::int64_t>(s.seed)}};
-  a.texts = {{"revision", kRevision},
-             {"isa", build_isa()},
-             {"profile", p.resolved},
-             {"rate_label", p.protocol.rate_label},
-             {"distribution", s.distribution}};
-  return a;
-}
-
-// Advances a State through the rest of the protocol.
-class Driver {
+class Driver::Impl {
  public:
-  Driver(const Profile& profile, RunDirectory& run, State& st, SeriesWriter& series, const RunOptions& options = {})
-      : profile_(profile), run_(run), st_(st), series_(series), engine_(profile, st), phases_(plan(profile)),
+  Impl(const Profile& profile, RunDirectory& run, State& st, SeriesWriter& series, const RunOptions& options)
+      : profile_(profile), run_(run), st_(st), series_(series), engine_(profile, st), phases_(phase_plan(profile)),
         snapshots_(run.path(), st.snapshots.count), dt_(profile.dt()), solid_(solid_volume(st.particles)),
         adapt_threads_(options.adapt_threads), tuner_(omp_get_max_threads()) {
     for (const PhasePlan& ph : phases_) total_steps_ += ph.steps;
@@ -123,13 +64,13 @@ class Driver {
     last_checkpoint_ = Clock::now();
   }
 
-  CampaignResult run() {
+  RunResult run() {
     install_stop_handlers();
     const auto start = Clock::now();
     const std::int64_t first_step = st_.step;
     last_checkpoint_ = last_flush_ = last_progress_ = start;
     steps_at_progress_ = first_step;
-    CampaignResult r;
+    RunResult r;
     while (st_.phase != Phase::Done) {
       while (!st_.phase_done()) {
         advance();
@@ -321,98 +262,12 @@ class Driver {
   std::int64_t steps_at_progress_ = 0, last_checkpoint_step_ = -1;
 };
 
-void log_start(RunDirectory& run, const Profile& profile, const State& st, const char* what) {
-  const Collision small = collision(profile.scene.material, profile.scene.d_min(), profile.scene.d_min());
-  run.log(format("jamdem %s, %s (%s): N = %lld, m3 = %.4f, t_c = %.6g, restitution = %.4f, dt = %.6g (t_c/%.4g), "
-                 "edot_v = %.4g, %d threads",
-                 kRevision, build_isa(), what, static_cast<long long>(profile.scene.particles), third_moment(st.particles),
-                 small.contact_time, small.restitution, profile.dt(), 1 / profile.numerics.dt_over_tc,
-                 profile.protocol.rate, omp_get_max_threads()));
-}
-
-// A finished campaign writes its RUN/summary.toml (what `jamdem analyze`
-// writes), once series.h5 is closed. A failure there is logged, not fatal:
-// the run itself is complete.
-CampaignResult summarize(RunDirectory& run, const CampaignResult& r) {
-  if (r.stopped_by) return r;
-  try {
-    analyze_run(run.path());
-    run.log("summary: " + (run.path() / "summary.toml").string() + " (as `jamdem analyze` writes it)");
-  } catch (const std::exception& e) {
-    run.log(std::string("summary: not written (") + e.what() + "); run `jamdem analyze " + run.path().string() + "`");
-  }
-  return r;
-}
-
-}  // namespace
-
-std::int64_t protocol_steps(const Profile& profile) {
-  std::int64_t steps = 0;
-  for (const PhasePlan& ph : plan(profile)) steps += ph.steps;
-  return steps;
-}
-
-CampaignResult run_campaign(const Profile& profile, const fs::path& out, bool overwrite, const RunOptions& options) {
-  RunDirectory run(out, overwrite ? RunDirectory::Mode::Overwrite : RunDirectory::Mode::Create);
-  run.write_profile(profile.resolved);
-  State st = prepare(profile);
-  log_start(run, profile, st, "new run");
-  CampaignResult r;
-  {
-    SeriesWriter series((out / "series.h5").string(), attributes(profile, st));
-    Driver driver(profile, run, st, series, options);
-    driver.enter(Phase::Mix);
-    driver.checkpoint();  // so that a run killed at once can still be resumed
-    r = driver.run();
-  }
-  return summarize(run, r);
-}
-
-CampaignResult time_compression(const Profile& profile, State st, const fs::path& out, std::int64_t steps) {
-  RunDirectory run(out, RunDirectory::Mode::Overwrite);
-  run.write_profile(profile.resolved);
-  SeriesWriter series((out / "series.h5").string(), attributes(profile, st));
-  st.series = SeriesMemory{};
-  st.events = EventMemory{};
-  Driver driver(profile, run, st, series);
-  driver.enter({Phase::Compression, profile.protocol.rate, steps});
-  return driver.run();
-}
-
-CampaignResult resume_campaign(const fs::path& out, const RunOptions& options) {
-  RunDirectory run(out, RunDirectory::Mode::Resume);
-  const std::string text = run.read_profile();
-  const Profile profile = parse_profile(text, (out / "profile.toml").string());
-  const std::string series_path = (out / "series.h5").string();
-  const SeriesWriter::Counts on_disk = SeriesWriter::counts_in(series_path);
-  auto loaded = load_newest_checkpoint(
-      out, profile.resolved, [&](const std::string& why) { run.log("resume: " + why); },
-      [&](const State& st) {
-        return st.series.rows <= on_disk.rows && st.events.events <= on_disk.events
-                   ? std::string()
-                   : format("it counts %lld rows and %lld events but series.h5 holds %lld and %lld",
-                            static_cast<long long>(st.series.rows), static_cast<long long>(st.events.events),
-                            static_cast<long long>(on_disk.rows), static_cast<long long>(on_disk.events));
-      });
-  if (!loaded)
-    throw CheckpointError("no intact checkpoint to resume from in '" + out.string() +
-                          "' (nothing was deleted); start again with `jamdem run --overwrite`");
-  State& st = loaded->state;
-  if (st.phase == Phase::Done) {
-    run.log("resume: " + out.string() + " is already complete (" + loaded->file.filename().string() + ")");
-    return {};
-  }
-  log_start(run, profile, st, ("resume from " + loaded->file.filename().string()).c_str());
-  if (on_disk.rows > st.series.rows)
-    run.log(format("resume: cutting series.h5 back from %lld to %lld rows", static_cast<long long>(on_disk.rows),
-                   static_cast<long long>(st.series.rows)));
-  CampaignResult r;
-  {
-    SeriesWriter series(series_path, st.series.rows, st.events.events);
-    Driver driver(profile, run, st, series, options);
-    r = driver.run();
-  }
-  return summarize(run, r);
-}
+Driver::Driver(const Profile& profile, RunDirectory& run, State& st, SeriesWriter& series, const RunOptions& options)
+    : impl_(std::make_unique<Impl>(profile, run, st, series, options)) {}
+Driver::~Driver() = default;
+void Driver::enter(Phase phase) { impl_->enter(phase); }
+void Driver::enter(const PhasePlan& ph) { impl_->enter(ph); }
+void Driver::checkpoint() { impl_->checkpoint(); }
+RunResult Driver::run() { return impl_->run(); }
 
 }  // namespace jamdem

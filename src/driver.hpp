@@ -1,0 +1,51 @@
+#pragma once
+// The driver: advances a State through the rest of its protocol's phases
+// (src/phase_plan.hpp), a block of steps at a time, and around the steps
+// schedules the output: series rows at every output_every_phi of the
+// compression, event detection and the snapshots around events, flushes,
+// checkpoints (by wall time, by steps, on a stop signal, at the end),
+// blow-up checks, the thread count on a shared machine, the progress line
+// and RUN/status.toml.
+#include <cstdint>
+#include <memory>
+
+#include "src/phase_plan.hpp"
+#include "src/profile.hpp"
+#include "src/state.hpp"
+
+namespace jamdem {
+
+class RunDirectory;
+class SeriesWriter;
+
+struct RunResult {
+  std::int64_t steps = 0;  // steps done in this invocation
+  std::int64_t rows = 0;   // rows in the series
+  double wall_seconds = 0;
+  double particle_steps_per_second = 0;
+  int stopped_by = 0;  // the signal that stopped it, or 0 when it finished
+  std::int64_t rebuilds = 0;  // neighbour-list builds in this invocation
+  double list_entries_per_particle = 0;  // at the end (full lists: both ways)
+};
+
+// Let the thread count follow a shared machine (src/thread_tuner.hpp): for
+// runs whose user did not fix --threads.
+struct RunOptions {
+  bool adapt_threads = false;
+};
+
+class Driver {
+ public:
+  Driver(const Profile& profile, RunDirectory& run, State& st, SeriesWriter& series, const RunOptions& options = {});
+  ~Driver();
+  void enter(Phase phase);  // start the phase at the current step
+  void enter(const PhasePlan& ph);
+  void checkpoint();
+  RunResult run();  // to the end of the protocol, or until a stop signal
+
+ private:
+  class Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace jamdem

@@ -1,0 +1,34 @@
+#include "src/phase_plan.hpp"
+
+#include <cmath>
+
+namespace jamdem {
+
+namespace {
+
+// Steps to strain a box at volumetric rate edot_v from phi0 to phi1
+// (V ~ 1/phi, so edot_v t = -ln(phi1/phi0)).
+std::int64_t steps_between(double phi0, double phi1, double rate, double dt) {
+  return static_cast<std::int64_t>(std::ceil(-std::log(phi1 / phi0) / (rate * dt)));
+}
+
+}  // namespace
+
+std::vector<PhasePlan> phase_plan(const Profile& p) {
+  const Protocol& pr = p.protocol;
+  const double dt = p.dt(), tc = p.contact_time();
+  return {
+      {Phase::Mix, 0.0, static_cast<std::int64_t>(std::ceil(pr.mix_time * tc / dt))},
+      {Phase::FastCompression, pr.prepare_rate, steps_between(pr.phi_prepare, pr.phi_start, pr.prepare_rate, dt)},
+      {Phase::Relax, 0.0, static_cast<std::int64_t>(std::ceil(pr.relax_time * tc / dt))},
+      {Phase::Compression, pr.rate, steps_between(pr.phi_start, pr.phi_end, pr.rate, dt)},
+  };
+}
+
+std::int64_t protocol_steps(const Profile& profile) {
+  std::int64_t steps = 0;
+  for (const PhasePlan& ph : phase_plan(profile)) steps += ph.steps;
+  return steps;
+}
+
+}  // namespace jamdem

@@ -1,0 +1,23 @@
+#pragma once
+// One run: a new one prepares its state (src/prepare.hpp) and hands it to
+// the driver (src/driver.hpp) with a fresh series; a resumed one continues
+// from the newest intact checkpoint, bit for bit as if it had never stopped.
+// Either writes RUN/summary.toml when it finishes.
+#include <filesystem>
+
+#include "src/driver.hpp"
+#include "src/profile.hpp"
+#include "src/state.hpp"
+
+namespace jamdem {
+
+RunResult start_run(const Profile& profile, const std::filesystem::path& out, bool overwrite,
+                    const RunOptions& options = {});
+RunResult resume_run(const std::filesystem::path& out, const RunOptions& options = {});
+
+// `steps` steps of compression at the profile's rate from a prepared state,
+// with output and checkpoints as in a campaign, into `out` (for benchmarks).
+RunResult time_compression(const Profile& profile, State st, const std::filesystem::path& out,
+                           std::int64_t steps);
+
+}  // namespace jamdem
