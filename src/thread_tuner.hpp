@@ -1,7 +1,7 @@
 #pragma once
 // Chooses the number of OpenMP threads while a run goes. On a machine shared
 // with other jobs, a thread that loses its core stalls every barrier of the
-// step (two per step): two threads with one core taken run 3-4 times slower
+// step (one per step): two threads with one core taken run 2-4 times slower
 // than one thread alone. Because results do not depend on the thread count
 // (bit for bit), the count can follow the machine: every `probe_every`
 // windows, or at once when the rate falls below `drop` of what the current
