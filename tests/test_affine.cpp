@@ -27,8 +27,9 @@ TEST(AffineStep, ReducedPositionsFixedAndBoxExactAtXXXXS) {
     EXPECT_EQ(st.particles.sy[i], start.particles.sy[st.particles.id[i]]);
     EXPECT_EQ(st.particles.sz[i], start.particles.sz[st.particles.id[i]]);
   }
-  const double expected = L0 * std::exp(profile.protocol.rate / 3 * steps * dt);
-  EXPECT_NEAR(st.box_length(dt) / expected - 1, 0.0, 4e-16);
+  // The exact L, in long double: independent of the double closed form.
+  const long double expected = L0 * std::exp(static_cast<long double>(profile.protocol.rate) / 3 * steps * dt);
+  EXPECT_NEAR(static_cast<double>(st.box_length(dt) / expected - 1), 0.0, 4e-16);
   // The strain itself is resolved: about 2e-11 per step at XXXXS, far above round-off.
   EXPECT_LT(st.box_length(dt), L0 * (1 - 1e-6));
 }
@@ -51,13 +52,16 @@ TEST(AffineStep, ATinyStepAcrossTheBoundaryKeepsTheUnwrappedPosition) {
 
 TEST(AffineStep, BoxLengthCarriesNoAccumulatedRounding) {
   // Multiplying L by exp(edot dt) each step would accumulate ~sqrt(n) eps;
-  // L from the step count stays at one rounding after 1e10 steps.
+  // L from the step count stays within two roundings of the exact value
+  // (in long double) after 1e10 steps.
   State st;
   st.phase_start_box = 20.0;
   st.strain_rate = -1.05e-8;
   st.step = 10'000'000'000;
   const double dt = 0.007;
-  EXPECT_NEAR(st.box_length(dt) / (20.0 * std::exp(-1.05e-8 / 3 * 1e10 * dt)) - 1, 0.0, 1e-15);
+  using LD = long double;
+  const LD exact = 20.0L * std::exp(LD(st.strain_rate) / 3 * LD(dt) * 1e10L);
+  EXPECT_NEAR(static_cast<double>(st.box_length(dt) / exact - 1), 0.0, 4e-16);
 }
 
 TEST(AffineStep, SinglePrecisionPositionsLoseTheStrainAtXXXS) {
@@ -74,14 +78,14 @@ TEST(AffineStep, SinglePrecisionPositionsLoseTheStrainAtXXXS) {
   // the step count has one rounding in all.
   double xd = 17.3;
   for (int k = 0; k < 100000; ++k) xd *= std::exp(per_step);
-  const double exact = 17.3 * std::exp(per_step * 100000);
+  const long double exact = 17.3L * std::exp(static_cast<long double>(per_step) * 100000);
   EXPECT_NE(xd, 17.3);
   State st;
   st.phase_start_box = 17.3;
   st.strain_rate = -1.05e-7;
   st.step = 100000;
   EXPECT_LE(std::abs(st.box_length(0.00700689) - exact), std::abs(xd - exact));
-  EXPECT_NEAR(st.box_length(0.00700689) / exact - 1, 0.0, 2e-16);
+  EXPECT_NEAR(static_cast<double>(st.box_length(0.00700689) / exact - 1), 0.0, 2e-16);
 }
 
 }  // namespace

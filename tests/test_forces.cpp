@@ -6,6 +6,7 @@
 // box shrinks.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -191,17 +192,33 @@ TEST(NeighbourList, RebuildRuleNeverMissesAContactWhileTheBoxShrinks) {
   }
 }
 
-TEST(NeighbourList, MarginFollowsTheDerivation) {
+TEST(NeighbourList, MarginIsTheWorstPairLeftOutOfTheList) {
+  // Brute force over the pairs the list leaves out: the closest of each
+  // sigma sits at sigma + skin along x at the build; scaled with the box,
+  // the two then move head-on until they touch. The margin must be the
+  // smallest such 2 D over all sigma: no larger (a contact missed), and no
+  // smaller either (rebuilds wasted).
   NeighbourList list;
   list.box_at_build = 10;
   list.skin = 0.1;
   list.sigma_min = 0.5;
   list.sigma_max = 1.5;
-  EXPECT_DOUBLE_EQ(list.displacement_margin(10), 0.1);
-  // compressed by 1%: lambda skin - 0.01 sigma_max
-  EXPECT_NEAR(list.displacement_margin(9.9), 0.99 * 0.1 - 0.01 * 1.5, 1e-15);
-  // expanded by 1%: the smallest sigma bounds the gain
-  EXPECT_NEAR(list.displacement_margin(10.1), 1.01 * 0.1 + 0.01 * 0.5, 1e-15);
+  for (double L : {8.0, 9.9, 9.99, 10.0, 10.01, 10.1, 12.0}) {
+    double worst = INFINITY;
+    for (int k = 0; k <= 100; ++k) {
+      const double sigma = list.sigma_min + (list.sigma_max - list.sigma_min) * k / 100;
+      const double si = 0.3, sj = si + (sigma + list.skin) / list.box_at_build;  // reduced, fixed by the strain
+      // Bisect the head-on displacement D of each at which they touch
+      // (negative: they touch without moving, the strain ate the skin).
+      double lo = -L, hi = L;
+      for (int it = 0; it < 200; ++it) {
+        const double D = 0.5 * (lo + hi);
+        (L * (sj - si) - 2 * D < sigma ? hi : lo) = D;
+      }
+      worst = std::min(worst, 2 * lo);
+    }
+    EXPECT_NEAR(list.displacement_margin(L), worst, 1e-12) << "L " << L;
+  }
 }
 
 }  // namespace
