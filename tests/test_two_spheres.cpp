@@ -2,6 +2,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <vector>
 
 #include "tests/support.hpp"
 
@@ -62,10 +64,15 @@ TEST(TwoSpheres, AnalyticValuesOfTheSpec) {
 
 class TwoSpheresAt : public ::testing::TestWithParam<std::pair<double, double>> {};
 
-TEST_P(TwoSpheresAt, ContactTimeAndRestitutionWithinHalfAPercentAndConverging) {
+// The dashpot on the half-step velocity is a first-order error (README,
+// Numerics): t_c shortened by 0.16% at t_c/50, the restitution off by at
+// most 0.03%, both vanishing with dt. The observed order of t_c's error,
+// log2(e(dt) / e(dt/2)), must be 1: an error that does not shrink with dt,
+// or one of second order (the dashpot's velocity changed), fails.
+TEST_P(TwoSpheresAt, ContactTimeAndRestitutionConvergeAtFirstOrderInDt) {
   const auto [d1, d2] = GetParam();
   const Collision exact = collision(Material{1.0, 1.0, 0.025, 0.0}, d1, d2);
-  double previous_tc_error = 1, previous_r_error = 1;
+  std::vector<double> tc_error, r_error;
   for (double dt_over_tc : {1.0 / 50, 1.0 / 100, 1.0 / 200}) {
     // Average over where in a step the contact starts: a single collision's
     // error also depends on that phase, which aliases the convergence.
@@ -76,17 +83,21 @@ TEST_P(TwoSpheresAt, ContactTimeAndRestitutionWithinHalfAPercentAndConverging) {
       m.contact_time += one.contact_time / kPhases;
       m.restitution += one.restitution / kPhases;
     }
-    const double tc_error = std::abs(m.contact_time / exact.contact_time - 1);
-    const double r_error = std::abs(m.restitution / exact.restitution - 1);
-    SCOPED_TRACE("dt = t_c * " + std::to_string(dt_over_tc) + ": t_c error " + std::to_string(tc_error) +
-                 ", restitution error " + std::to_string(r_error));
-    EXPECT_LT(tc_error, 0.005);
-    EXPECT_LT(r_error, 0.005);
-    EXPECT_LT(tc_error, previous_tc_error);
-    EXPECT_LT(r_error, previous_r_error);
-    previous_tc_error = tc_error;
-    previous_r_error = r_error;
+    tc_error.push_back(m.contact_time / exact.contact_time - 1);
+    r_error.push_back(m.restitution / exact.restitution - 1);
+    std::printf("dt = t_c / %.0f: t_c error %+.5f%%, restitution error %+.5f%%\n", 1 / dt_over_tc,
+                100 * tc_error.back(), 100 * r_error.back());
   }
+  // Shortened: by 0.16% for the equal pair, 0.09% for the mixed one (whose
+  // own t_c is longer than the dt's), at t_c / 50.
+  EXPECT_LT(tc_error[0], -0.0005);
+  EXPECT_GT(tc_error[0], -0.0020);
+  for (std::size_t k = 0; k + 1 < tc_error.size(); ++k) {
+    // Measured 1.04-1.08; the restitution's error is too small to give a clean order.
+    EXPECT_NEAR(std::log2(tc_error[k] / tc_error[k + 1]), 1.0, 0.15) << "t_c, halving dt from t_c / " << (50 << k);
+    EXPECT_LT(std::abs(r_error[k + 1]), std::abs(r_error[k])) << "restitution, halving dt from t_c / " << (50 << k);
+  }
+  EXPECT_LT(std::abs(r_error[0]), 0.0003);
 }
 
 INSTANTIATE_TEST_SUITE_P(Pairs, TwoSpheresAt,
