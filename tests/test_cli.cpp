@@ -2,8 +2,10 @@
 // refused with a message that names the problem, touching nothing on disk.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <regex>
 #include <sstream>
 
 #include "tests/run_binary.hpp"
@@ -90,16 +92,24 @@ TEST_F(Cli, ExistingRunDirectoryIsNotTouched) {
   EXPECT_EQ(read(dir / "run" / "series.h5"), "precious");
 }
 
-TEST_F(Cli, BlowUpIsCaughtAndNamedAndTheLastCheckpointKept) {
-  // dt = 0.7 t_c is beyond even the two-sphere limit (2/pi t_c): collisions explode.
-  const Result r = jamdem("run " + tiny() + " --set numerics.dt_over_tc=0.7 --set numerics.force_dt=true --out " +
-                          (dir / "run").string());
+TEST_F(Cli, BlowUpIsCaughtAndNamedAndTheLastGoodCheckpointKept) {
+  // dt = 0.7 t_c is beyond even the two-sphere limit (2/pi t_c): collisions
+  // explode, some hundred steps in. Checkpoints every 10 steps: the newest
+  // kept must be the last one before the step the message names, not the
+  // step-0 checkpoint that every run writes.
+  const Result r = jamdem("run " + tiny() + " --set numerics.dt_over_tc=0.7 --set numerics.force_dt=true " +
+                          "--set output.checkpoint_every_steps=10 --out " + (dir / "run").string());
   EXPECT_NE(r.status, 0);
-  EXPECT_TRUE(r.output.find("blew up before step") != std::string::npos ||
-              r.output.find("overlap of") != std::string::npos)
-      << r.output;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(r.output, m, std::regex("(blew up before|diameters at) step ([0-9]+)"))) << r.output;
   EXPECT_NE(r.output.find("particles"), std::string::npos) << r.output;
-  EXPECT_TRUE(fs::exists(dir / "run" / "checkpoint-000000000000.h5"));  // the last good state
+  const long bad = std::stol(m[2]);  // the first state known to be bad
+  ASSERT_GE(bad, 20) << r.output;
+  long newest = -1;
+  for (const auto& e : fs::directory_iterator(dir / "run"))
+    if (e.path().filename().string().starts_with("checkpoint-"))
+      newest = std::max(newest, std::stol(e.path().filename().string().substr(11)));
+  EXPECT_EQ(newest, (bad - 1) / 10 * 10) << r.output;
 }
 
 TEST_F(Cli, StatusDescribesARun) {
