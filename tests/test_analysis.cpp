@@ -2,12 +2,14 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <toml++/toml.h>
 
 #include "src/analysis.hpp"
 #include "src/campaign.hpp"
 #include "src/series_writer.hpp"
+#include "tests/support.hpp"
 
 namespace jamdem::test {
 namespace {
@@ -82,15 +84,33 @@ TEST(Analysis, ShortRealRun) {
   analyze_run(out);
   const toml::table summary = toml::parse_file((out / "summary.toml").string());
   const double phi_J = summary["jamming"]["phi_J"].value<double>().value();
-  EXPECT_GT(phi_J, 0.62);  // polydisperse w = 2 spheres jam well above random close packing of monodisperse
-  EXPECT_LT(phi_J, 0.70);
+  // From the series itself: phi_J lies between the rows where K first falls below 1.
+  const auto columns = read_datasets(out / "series.h5");
+  const auto column = [&](const char* name) {
+    const std::vector<char>& bytes = columns.at(name);
+    std::vector<double> v(bytes.size() / sizeof(double));
+    std::memcpy(v.data(), bytes.data(), bytes.size());
+    return v;
+  };
+  const std::vector<double> phi = column("phi"), K = column("energy_ratio");
+  std::size_t below = 1;
+  while (below < K.size() && !(K[below] < 1 && K[below - 1] >= 1)) ++below;
+  ASSERT_LT(below, K.size());
+  EXPECT_GE(phi_J, phi[below - 1]);
+  EXPECT_LE(phi_J, phi[below]);
+  // Two independent estimates of jamming agree: where K falls through 1
+  // (kinetic energy), and where the state line p = p0 (phi - phi_J) of the
+  // pressures above it extrapolates to p = 0 (0.0006 apart in this run, so
+  // this catches shifts of 0.002 and more).
+  const toml::array& lines = *summary["state_line"].as_array();
+  ASSERT_GE(lines.size(), 1u);
+  const toml::table& line = *lines[0].as_table();
+  EXPECT_NEAR(line.at("phi_J").value<double>().value(), phi_J, 1e-3);
   // C* reaches the isostatic 6 only above the first K < 1, at this fast rate.
   const double phi_6 = summary["jamming"]["phi_isostatic"].value<double>().value_or(NAN);
   EXPECT_GT(phi_6, phi_J);
   EXPECT_LT(phi_6, 0.70);
-  const toml::array& lines = *summary["state_line"].as_array();
-  ASSERT_GE(lines.size(), 1u);
-  EXPECT_GT(lines[0].as_table()->at("p0").value<double>().value(), 0);  // pressure rises above jamming
+  EXPECT_GT(line.at("p0").value<double>().value(), 0);  // pressure rises above jamming
   EXPECT_GE(summary["rows"].value<std::int64_t>().value(), 400);  // every 2e-4 over 0.08
   // K follows the affine K_a: its ratio is finite and far above 1 at this rate.
   const toml::array& baseline = *summary["K_baseline"].as_array();
