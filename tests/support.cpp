@@ -4,7 +4,6 @@
 #include <hdf5.h>
 
 #include <cmath>
-#include <cstring>
 
 #include "src/h5.hpp"
 #include "src/prepare.hpp"
@@ -110,7 +109,7 @@ void expect_identical_datasets(const std::map<std::string, std::vector<char>>& a
   for (const auto& [name, bytes] : a) {
     ASSERT_TRUE(b.count(name)) << name << " is missing " << what;
     ASSERT_EQ(b.at(name).size(), bytes.size()) << name << " has another length " << what;
-    EXPECT_EQ(std::memcmp(b.at(name).data(), bytes.data(), bytes.size()), 0) << name << " differs " << what;
+    EXPECT_TRUE(b.at(name) == bytes) << name << " differs " << what;  // not memcmp: an empty dataset's data() is null
   }
 }
 
