@@ -49,6 +49,11 @@ gtest_discover_tests(jamdem_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES ${test_env
 add_test(NAME outputs.XdmfAndFigures
          COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_outputs.py $<TARGET_FILE:jamdem> ${CMAKE_SOURCE_DIR})
 set_tests_properties(outputs.XdmfAndFigures PROPERTIES ${test_environment})
+# ParaView's own reader, where pvpython is installed (a skip in ctest's
+# summary where it is not: Debian's paraview is too large for CI).
+add_test(NAME outputs.ParaViewReadsTheSnapshots
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_outputs.py $<TARGET_FILE:jamdem> ${CMAKE_SOURCE_DIR} --paraview)
+set_tests_properties(outputs.ParaViewReadsTheSnapshots PROPERTIES SKIP_RETURN_CODE 77 ${test_environment})
 
 # A campaign through a real one-node SLURM cluster (started and stopped by the
 # test, as root; tests/slurm/): every array task is signalled before its

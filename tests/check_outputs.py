@@ -7,13 +7,20 @@
     with the stated dimensions and precision (what ParaView needs to load it);
   - a copy with one wrong dimension, or a missing dataset, is rejected (so the
     check can fail);
-  - where ParaView's pvpython is installed (Debian: paraview, python3-paraview),
-    ParaView itself reads every time step as N points and N vertex cells with
-    the three arrays;
-  - tools/plot.py draws every figure, the event displacement field included.
+  - tools/plot.py draws every figure, the event displacement field included,
+    and each run figure's plotted lines and zoom window (tools/plot.py
+    --dump-data) are the series' values and the window around the series'
+    own first K < 1; the event field is drawn for the event with most
+    participants, in its snapshot's box.
 
-    tests/check_outputs.py JAMDEM_BINARY SOURCE_DIR
+With --paraview, instead: ParaView's own reader (pvpython; Debian: paraview,
+python3-paraview) reads every time step as N points and N vertex cells with
+the three arrays. Without pvpython it exits with status 77 at once, which
+ctest reports as a skip.
+
+    tests/check_outputs.py JAMDEM_BINARY SOURCE_DIR [--paraview]
 """
+import json
 import shutil
 import subprocess
 import tomllib
@@ -23,6 +30,7 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import h5py
+import numpy as np
 
 def xdmf_problems(xdmf):
     """Everything wrong with an XDMF file of snapshots, as messages (empty: fine)."""
@@ -86,10 +94,8 @@ for t in reader.TimestepValues:
 
 
 def paraview_problems(xdmf, particles, grids):
-    """What ParaView's own XDMF reader makes of the file (None without pvpython)."""
+    """What ParaView's own XDMF reader makes of the file."""
     pvpython = shutil.which("pvpython")
-    if pvpython is None:
-        return None
     script = xdmf.parent / "read.py"
     script.write_text(PARAVIEW_READ)
     out = subprocess.run([pvpython, "--force-offscreen-rendering", str(script), str(xdmf)],
@@ -101,13 +107,83 @@ def paraview_problems(xdmf, particles, grids):
     return problems
 
 
+def figure_problems(run, plots):
+    """Where the run figures' dumped data (tools/plot.py --dump-data) differ from
+    what series.h5 and the snapshots hold, as messages (empty: fine)."""
+    with h5py.File(run / "series.h5", "r") as f:
+        s = {k: f["series"][k][()] for k in ("phi", "pressure", "energy_ratio", "coordination",
+                                               "coordination_nonrattler", "bulk_modulus")}
+        e = {k: f["events"][k][()] for k in ("participant_fraction", "participants", "pressure_before",
+                                               "pressure_after", "snapshot_after")}
+        reduced = float(f.attrs["mean_diameter"]) / float(f.attrs["stiffness"])
+        d = float(f.attrs["mean_diameter"])
+    K = s["energy_ratio"]
+    first = next(i for i in range(1, len(K)) if K[i - 1] >= 1 and K[i] < 1)
+    zoom = (s["phi"][first] - 0.01, s["phi"][first] + 0.03)
+    full = np.ones(len(K), bool)
+    in_zoom = (s["phi"] >= zoom[0]) & (s["phi"] <= zoom[1])
+    shown = np.isfinite(K) & (K > 0)
+    known = np.isfinite(s["bulk_modulus"])
+    # Each panel's curves: (x, y) of its lines in order, of the rows kept.
+    curves = {"pressure": lambda k: [(s["phi"][k], s["pressure"][k] * reduced)],
+              "energy_ratio": lambda k: [(s["phi"][k], np.where(shown, K, np.nan)[k])],
+              "coordination": lambda k: [(s["phi"][k], s["coordination_nonrattler"][k]),
+                                         (s["phi"][k], s["coordination"][k])],
+              "bulk_modulus": lambda k: [(s["phi"][k & known], s["bulk_modulus"][k & known] * reduced)]}
+    panels = {name: [(name, full), (name, in_zoom)] for name in curves}
+    panels["overview"] = [(name, full) for name in curves]
+    panels["overview_zoom"] = [(name, in_zoom) for name in curves]
+    problems = []
+    for figure, expected in panels.items():
+        axes = json.loads((plots / f"{figure}.json").read_text())["axes"]
+        if len(axes) != len(expected):
+            problems.append(f"{figure}.png: {len(axes)} panels, expected {len(expected)}")
+            continue
+        for ax, (name, rows) in zip(axes, expected):
+            if rows is in_zoom and not np.allclose(ax["xlim"], zoom, rtol=0, atol=1e-12):
+                problems.append(f"{figure}.png: {name} zoom {ax['xlim']}, the series' first K < 1 gives {zoom}")
+            for k, (x, y) in enumerate(curves[name](rows)):
+                line = ax["lines"][2 * k if name == "energy_ratio" else k]  # K_a's dashed lines between
+                if not (np.array_equal(line["x"], x) and np.allclose(line["y"], y, rtol=1e-12, equal_nan=True)):
+                    problems.append(f"{figure}.png: the {name} panel's line {k} is not the series'")
+    events = json.loads((plots / "events.json").read_text())["axes"]
+    drop = (e["pressure_after"] - e["pressure_before"]) * reduced
+    line = events[2]["lines"][0]
+    if not (np.array_equal(line["x"], e["participant_fraction"]) and np.allclose(line["y"], drop, rtol=1e-12)):
+        problems.append("events.png: the pressure drops are not the catalogue's")
+    largest = int(np.argmax(e["participants"]))
+    with h5py.File(run / "snapshots" / f"snapshot-{int(e['snapshot_after'][largest]):06d}.h5", "r") as f:
+        box = float(f.attrs["box_length"]) / d
+    field = json.loads((plots / "event_field.json").read_text())["axes"]
+    if not np.allclose(field[0]["xlim"], (0, box), rtol=1e-12):
+        problems.append(f"event_field.png: slab of width {field[0]['xlim']}, the largest event's box is {box}")
+    return problems
+
+
 def expect(condition, message):
     if not condition:
         sys.exit(f"FAILED: {message}")
 
 
+def check_paraview(binary, source):
+    if shutil.which("pvpython") is None:
+        print("pvpython not found: ParaView's own reader is not checked (install paraview and python3-paraview)")
+        sys.exit(77)
+    with tempfile.TemporaryDirectory(prefix="jamdem-paraview-") as tmp:
+        run = Path(tmp) / "run"
+        subprocess.run([binary, "run", str(source / "tests" / "eventful.toml"), "--out", str(run)], check=True,
+                       stderr=subprocess.DEVNULL)
+        xdmf = run / "snapshots.xdmf"
+        grids = len(ET.parse(xdmf).getroot().findall("Domain/Grid/Grid"))
+        found = paraview_problems(xdmf, 300, grids)
+        expect(not found, "\n".join(found))
+        print(f"ParaView reads all {grids} time steps as 300 points and 300 vertex cells")
+
+
 def main():
     binary, source = sys.argv[1], Path(sys.argv[2])
+    if sys.argv[3:] == ["--paraview"]:
+        return check_paraview(binary, source)
     with tempfile.TemporaryDirectory(prefix="jamdem-outputs-") as tmp:
         tmp = Path(tmp)
         run = tmp / "run"
@@ -121,12 +197,6 @@ def main():
         with h5py.File(run / "series.h5", "r") as f:
             expect(len(f["events/start_step"]) >= 1, "the campaign has an event (else choose a slower rate)")
         print(f"{xdmf}: {grids} snapshots, all datasets present with the stated shapes")
-        found = paraview_problems(xdmf, 300, grids)
-        if found is None:
-            print("pvpython not found: the check with ParaView's own reader is skipped")
-        else:
-            expect(not found, "\n".join(found))
-            print(f"ParaView reads all {grids} time steps as 300 points and 300 vertex cells")
 
         # The check rejects a broken index.
         text = xdmf.read_text()
@@ -138,13 +208,20 @@ def main():
             expect(found and all(sign in f for f in found), f"the check finds the damage '{sign}': {found}")
 
         plots = tmp / "plots"
-        subprocess.run(["/usr/bin/python3", str(source / "tools" / "plot.py"), str(run), "--out", str(plots)],
-                       check=True, stdout=subprocess.DEVNULL)
+        subprocess.run(["/usr/bin/python3", str(source / "tools" / "plot.py"), str(run), "--out", str(plots),
+                        "--dump-data"], check=True, stdout=subprocess.DEVNULL)
         for name in ("overview", "overview_zoom", "pressure", "energy_ratio", "coordination", "bulk_modulus",
                      "events", "event_field"):
             png = plots / f"{name}.png"
             expect(png.is_file() and png.stat().st_size > 10000, f"tools/plot.py drew {png.name}")
-        print(f"tools/plot.py drew {len(list(plots.glob('*.png')))} figures")
+        problems = figure_problems(run, plots)
+        expect(not problems, "\n".join(problems))
+        # The check finds a figure that does not show the series.
+        data = json.loads((plots / "pressure.json").read_text())
+        data["axes"][0]["lines"][0]["y"][3] *= 1.001
+        (plots / "pressure.json").write_text(json.dumps(data))
+        expect(any("pressure.png" in p for p in figure_problems(run, plots)), "the check finds a wrong curve")
+        print(f"tools/plot.py drew {len(list(plots.glob('*.png')))} figures, showing the series' values")
         check_campaign(binary, source, tmp)
 
 

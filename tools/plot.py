@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Plot jamdem runs: pressure, energy ratio, coordination and bulk modulus against phi.
 
-    tools/plot.py RUN [RUN ...] [--out DIR] [--zoom PHI_MIN PHI_MAX] [--event K] [--dpi DPI]
+    tools/plot.py RUN [RUN ...] [--out DIR] [--zoom PHI_MIN PHI_MAX] [--event K] [--dpi DPI] [--dump-data]
     tools/plot.py CAMPAIGN [--out DIR] [--dpi DPI]
 
 A CAMPAIGN (a directory of `jamdem campaign run`, holding campaign.toml)
@@ -18,7 +18,12 @@ run kept snapshots around its events (RUN/snapshots/), event_field.png (or
 event_field_<run>.png for several runs) shows the non-affine displacement
 field of the largest event, or of --event K: a slab through the event's
 centre and the projection of the whole box.
+
+--dump-data also writes NAME.json beside each run figure: every panel's
+title, axes limits and plotted lines, so that a test can check the figures
+against the series (tests/check_outputs.py).
 """
+import json
 import argparse
 import sys
 import tomllib
@@ -43,6 +48,7 @@ EVENT_FIELDS = ("phi_start", "phi_end", "pressure_before", "pressure_after",
 SNAPSHOT_FIELDS = ("snapshot_before", "snapshot_after")
 K0_DEFAULT = 4e-7
 REDUCED = r"\,\langle d\rangle/k_n$"  # suffix of the reduced-unit labels
+DUMP_DATA = False  # --dump-data
 
 
 def text_attr(attrs, name):
@@ -195,9 +201,21 @@ def decorate(ax):
         ax.legend(fontsize="small")
 
 
+def figure_data(fig):
+    """What each panel of fig shows: title, limits, and its lines' data (masked values as NaN)."""
+    def values(a):
+        return [float(v) for v in np.ma.filled(np.ma.asarray(a, dtype=float), np.nan)]
+    return {"axes": [{"title": ax.get_title(), "xlim": list(ax.get_xlim()), "ylim": list(ax.get_ylim()),
+                      "lines": [{"label": line.get_label(), "x": values(line.get_xdata()),
+                                 "y": values(line.get_ydata())} for line in ax.get_lines()]}
+                     for ax in fig.axes if ax.get_label() != "<colorbar>"]}
+
+
 def write_figure(fig, path):
     fig.tight_layout()
     fig.savefig(path)  # at --dpi (matplotlib's savefig.dpi)
+    if DUMP_DATA:
+        Path(path).with_suffix(".json").write_text(json.dumps(figure_data(fig)))
     plt.close(fig)
     print(path)
 
@@ -374,8 +392,12 @@ def main():
     parser.add_argument("--event", type=int, metavar="K",
                         help="event whose displacement field to draw (default: the largest)")
     parser.add_argument("--dpi", type=int, default=150, help="resolution of the PNGs (default 150)")
+    parser.add_argument("--dump-data", action="store_true",
+                        help="also write each run figure's limits and plotted data as NAME.json")
     args = parser.parse_args()
     matplotlib.rcParams["savefig.dpi"] = args.dpi
+    global DUMP_DATA
+    DUMP_DATA = args.dump_data
 
     if len(args.runs) == 1 and (Path(args.runs[0]) / "campaign.toml").is_file():
         out = Path(args.out or Path(args.runs[0]) / "plots")
