@@ -34,6 +34,11 @@ endif()
 # where spinning OpenMP barriers would starve each other.
 set(test_environment ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
 gtest_discover_tests(jamdem_tests DISCOVERY_TIMEOUT 60 PROPERTIES ${test_environment})
+# The determinism tests again with the default policy, which spins at
+# barriers before it sleeps: the spinning path is the one users run.
+# Alone (RUN_SERIAL), so that no other test's threads compete with the spin.
+gtest_discover_tests(jamdem_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "Determinism.*" TEST_SUFFIX ".default_wait"
+                     PROPERTIES ENVIRONMENT_MODIFICATION "OMP_WAIT_POLICY=unset:" RUN_SERIAL TRUE)
 
 # End-to-end tests of the binary: bad input is refused with a clear message.
 add_executable(jamdem_cli_tests test_cli.cpp)
