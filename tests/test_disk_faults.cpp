@@ -77,6 +77,7 @@ class DiskFaults : public ::testing::Test {
 
 TEST_F(DiskFaults, FullDiskIsReportedAndARunResumesIdenticallyAfterMakingRoom) {
   mount_disk("160k");
+  if (IsSkipped()) return;  // GTEST_SKIP in mount_disk left only mount_disk
   const Result full = jamdem("run " + profile.string() + " --out " + (disk / "run").string());
   EXPECT_NE(full.status, 0);
   EXPECT_NE(full.output.find("disk full"), std::string::npos) << full.output;
@@ -91,6 +92,7 @@ TEST_F(DiskFaults, FullDiskIsReportedAndARunResumesIdenticallyAfterMakingRoom) {
 
 TEST_F(DiskFaults, ReadOnlyRunDirectoryIsAClearErrorAndTouchesNothing) {
   mount_disk("16m");
+  if (IsSkipped()) return;
   ASSERT_EQ(jamdem("run " + profile.string() + " --set output.checkpoint_every_steps=0 --out " +
                    (disk / "run").string()).status, 0);
   // The same run seen through a read-only bind mount.
