@@ -2,10 +2,12 @@
 
 #include <algorithm>
 #include <cstring>
+#include <type_traits>
 
 #include "src/durable.hpp"
 #include "src/h5.hpp"
 #include "src/profile.hpp"
+#include "revision.hpp"
 
 namespace jamdem {
 
@@ -13,7 +15,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr std::int64_t kFormat = 4;
+// The checkpoint format's version: raise it with every change to what a
+// checkpoint holds or how (README, "Long campaigns": the promise). 5: the
+// attribute is format_version (it was format, 1 to 4), and the revision.
+constexpr std::int64_t kFormatVersion = 5;
 
 // FNV-1a, 64 bit, over everything a checkpoint holds.
 struct Hash {
@@ -68,51 +73,58 @@ Columns columns_of(const State& st) {
   return c;
 }
 
-// The scalars of a State, named, in one fixed order (hashed in this order).
-struct Scalars {
-  std::vector<std::pair<const char*, std::int64_t>> integers;
-  std::vector<std::pair<const char*, double>> reals;
-};
-Scalars scalars_of(const State& st) {
-  const EventMemory& e = st.events;
-  return {{{"step", st.step},
-           {"phase", static_cast<std::int64_t>(st.phase)},
-           {"phase_start_step", st.phase_start_step},
-           {"phase_steps", st.phase_steps},
-           {"series_rows", st.series.rows},
-           {"series_has_previous", st.series.has_previous},
-           {"events_jammed", e.jammed},
-           {"events_active", e.active},
-           {"events_baseline_rows", e.baseline_rows},
-           {"events_count", e.events},
-           {"event_start_step", e.current.start_step},
-           {"event_snapshot_before", e.current.snapshot_before},
-           {"snapshots_count", st.snapshots.count},
-           {"snapshots_previous_step", st.snapshots.previous_step}},
-          {{"phase_start_box", st.phase_start_box},
-           {"strain_rate", st.strain_rate},
-           {"series_next_output_phi", st.series.next_output_phi},
-           {"series_previous_pressure", st.series.previous_pressure},
-           {"series_previous_box_length", st.series.previous_box_length},
-           {"series_previous_energy_ratio", st.series.previous_energy_ratio},
-           {"events_log_baseline", e.log_baseline},
-           {"event_phi_start", e.current.phi_start},
-           {"event_peak_energy_ratio", e.current.peak_energy_ratio},
-           {"event_pressure_before", e.current.pressure_before},
-           {"event_coordination_before", e.current.coordination_before},
-           {"event_pressure_after", e.current.pressure_after},
-           {"event_coordination_after", e.current.coordination_after},
-           {"snapshots_next_phi", st.snapshots.next_phi}}};
+// The scalars of a State: the one table that writing, hashing and reading
+// walk, f(name, member) in a fixed order (the hash's). Members are
+// std::int64_t, bool or Phase (stored as int64 attributes) or double.
+template <class S, class F>
+void for_each_scalar(S& st, F&& f) {
+  auto& e = st.events;
+  f("step", st.step);
+  f("phase", st.phase);
+  f("phase_start_step", st.phase_start_step);
+  f("phase_steps", st.phase_steps);
+  f("series_rows", st.series.rows);
+  f("series_has_previous", st.series.has_previous);
+  f("events_jammed", e.jammed);
+  f("events_active", e.active);
+  f("events_baseline_rows", e.baseline_rows);
+  f("events_count", e.events);
+  f("event_start_step", e.current.start_step);
+  f("event_snapshot_before", e.current.snapshot_before);
+  f("snapshots_count", st.snapshots.count);
+  f("snapshots_previous_step", st.snapshots.previous_step);
+  f("phase_start_box", st.phase_start_box);
+  f("strain_rate", st.strain_rate);
+  f("series_next_output_phi", st.series.next_output_phi);
+  f("series_previous_pressure", st.series.previous_pressure);
+  f("series_previous_box_length", st.series.previous_box_length);
+  f("series_previous_energy_ratio", st.series.previous_energy_ratio);
+  f("events_log_baseline", e.log_baseline);
+  f("event_phi_start", e.current.phi_start);
+  f("event_peak_energy_ratio", e.current.peak_energy_ratio);
+  f("event_pressure_before", e.current.pressure_before);
+  f("event_coordination_before", e.current.coordination_before);
+  f("event_pressure_after", e.current.pressure_after);
+  f("event_coordination_after", e.current.coordination_after);
+  f("snapshots_next_phi", st.snapshots.next_phi);
 }
 
-std::uint64_t content_hash(const State& st, const Columns& c, const Scalars& s, const std::array<std::uint64_t, 4>& rng,
+// A scalar as its attribute holds it.
+template <class T>
+auto stored(const T& v) {
+  if constexpr (std::is_same_v<T, double>)
+    return v;
+  else
+    return static_cast<std::int64_t>(v);
+}
+
+std::uint64_t content_hash(const State& st, const Columns& c, const std::array<std::uint64_t, 4>& rng,
                            const std::string& profile) {
   Hash h;
   for (const auto& v : c.reals) h.add(v.data(), v.size() * sizeof(double));
   for (const auto& v : c.images) h.add(v.data(), v.size() * sizeof(std::int32_t));
   for (const auto& [name, v] : memory_arrays(st)) h.add(v->data(), v->size() * sizeof(double));
-  for (const auto& [name, v] : s.integers) h.add(v);
-  for (const auto& [name, v] : s.reals) h.add(v);
+  for_each_scalar(st, [&](const char*, const auto& v) { h.add(stored(v)); });
   h.add(rng.data(), sizeof rng);
   h.add(profile.data(), profile.size());
   return h.value;
@@ -171,6 +183,12 @@ std::string read_text_attribute(hid_t object, const char* name) {
   return s;
 }
 
+// A checkpoint's format version, under its old name (format) before 5.
+std::int64_t format_version(hid_t file) {
+  return read_attribute<std::int64_t>(file, H5Aexists(file, "format_version") > 0 ? "format_version" : "format",
+                                      H5T_NATIVE_INT64);
+}
+
 std::int64_t step_of(const fs::path& p) {
   const std::string name = p.filename().string();  // checkpoint-<step>.h5
   return std::stoll(name.substr(11, name.size() - 14));
@@ -197,7 +215,6 @@ fs::path write_checkpoint(const fs::path& run, const State& st, const std::strin
   std::snprintf(name, sizeof name, "checkpoint-%012lld.h5", static_cast<long long>(st.step));
   const fs::path final_path = run / name, tmp = run / (std::string(name) + ".tmp");
   const Columns c = columns_of(st);
-  const Scalars s = scalars_of(st);
   const std::array<std::uint64_t, 4> rng = st.rng.state();
   try {
     h5::Handle file(h5::check(H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT),
@@ -210,14 +227,15 @@ fs::path write_checkpoint(const fs::path& run, const State& st, const std::strin
       write_dataset(file, kImageNames[k], H5T_NATIVE_INT32, n, c.images[k].data());
     write_dataset(file, "rng", H5T_NATIVE_UINT64, 4, rng.data());
     for (const auto& [name, v] : memory_arrays(st)) write_dataset(file, name, H5T_NATIVE_DOUBLE, v->size(), v->data());
-    h5::write_attribute(file, "format", kFormat);
+    h5::write_attribute(file, "format_version", kFormatVersion);
     h5::write_attribute(file, "particles", static_cast<std::int64_t>(n));
-    for (const auto& [k, v] : s.integers) h5::write_attribute(file, k, v);
-    for (const auto& [k, v] : s.reals) h5::write_attribute(file, k, v);
+    for_each_scalar(st, [&](const char* k, const auto& v) { h5::write_attribute(file, k, stored(v)); });
     h5::write_attribute(file, "profile", profile);
-    // For readers (bench/compare-lammps): not part of the state, not hashed.
+    // For readers (bench/compare-lammps) and for a refusal's message: not
+    // part of the state, not hashed.
     h5::write_attribute(file, "box_length", st.box_length(parse_profile(profile, "<checkpoint>").dt()));
-    h5::write_attribute(file, "content_hash", static_cast<std::int64_t>(content_hash(st, c, s, rng, profile)));
+    h5::write_attribute(file, "revision", std::string(kRevision));
+    h5::write_attribute(file, "content_hash", static_cast<std::int64_t>(content_hash(st, c, rng, profile)));
     h5::check(H5Fflush(file, H5F_SCOPE_GLOBAL), "flush " + tmp.string());
     h5::check(H5Fclose(file.release()), "close " + tmp.string());
     publish(tmp, final_path);
@@ -237,8 +255,14 @@ State read_checkpoint(const fs::path& file_path, const std::string& profile) {
   h5::quiet();
   try {
     h5::Handle file(h5::check(H5Fopen(file_path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "open"), H5Fclose);
-    if (read_attribute<std::int64_t>(file, "format", H5T_NATIVE_INT64) != kFormat)
-      throw CheckpointError("written by an incompatible version of jamdem");
+    const std::int64_t version = format_version(file);
+    if (version != kFormatVersion) {
+      const std::string by = H5Aexists(file, "revision") > 0 ? " by jamdem " + read_text_attribute(file, "revision") : "";
+      throw CheckpointError("written" + by + " in checkpoint format version " + std::to_string(version) +
+                            "; this jamdem reads version " + std::to_string(kFormatVersion) +
+                            " only: finish the run with the jamdem that wrote it, or start it again with "
+                            "`jamdem run --overwrite`");
+    }
     const std::string stored_profile = read_text_attribute(file, "profile");
     if (stored_profile != profile)
       throw CheckpointError("it belongs to another profile than RUN/profile.toml");
@@ -265,39 +289,15 @@ State read_checkpoint(const fs::path& file_path, const std::string& profile) {
     const auto rng = read_dataset<std::uint64_t>(file, "rng", H5T_NATIVE_UINT64, 4);
     for (const auto& [name, v] : memory_arrays(st)) *v = read_dataset<double>(file, name, H5T_NATIVE_DOUBLE, n, true);
     st.rng.set_state({rng[0], rng[1], rng[2], rng[3]});
-    auto integer = [&](const char* k) { return read_attribute<std::int64_t>(file, k, H5T_NATIVE_INT64); };
-    auto real = [&](const char* k) { return read_attribute<double>(file, k, H5T_NATIVE_DOUBLE); };
-    st.step = integer("step");
-    st.phase = static_cast<Phase>(integer("phase"));
-    st.phase_start_step = integer("phase_start_step");
-    st.phase_steps = integer("phase_steps");
-    st.series.rows = integer("series_rows");
-    st.series.has_previous = integer("series_has_previous") != 0;
-    st.phase_start_box = real("phase_start_box");
-    st.strain_rate = real("strain_rate");
-    st.series.next_output_phi = real("series_next_output_phi");
-    st.series.previous_pressure = real("series_previous_pressure");
-    st.series.previous_box_length = real("series_previous_box_length");
-    st.series.previous_energy_ratio = real("series_previous_energy_ratio");
-    EventMemory& e = st.events;
-    e.jammed = integer("events_jammed") != 0;
-    e.active = integer("events_active") != 0;
-    e.baseline_rows = integer("events_baseline_rows");
-    e.events = integer("events_count");
-    e.current.start_step = integer("event_start_step");
-    e.current.snapshot_before = integer("event_snapshot_before");
-    st.snapshots.count = integer("snapshots_count");
-    st.snapshots.previous_step = integer("snapshots_previous_step");
-    st.snapshots.next_phi = real("snapshots_next_phi");
-    e.log_baseline = real("events_log_baseline");
-    e.current.phi_start = real("event_phi_start");
-    e.current.peak_energy_ratio = real("event_peak_energy_ratio");
-    e.current.pressure_before = real("event_pressure_before");
-    e.current.coordination_before = real("event_coordination_before");
-    e.current.pressure_after = real("event_pressure_after");
-    e.current.coordination_after = real("event_coordination_after");
-    const auto stored = static_cast<std::uint64_t>(integer("content_hash"));
-    if (stored != content_hash(st, columns_of(st), scalars_of(st), st.rng.state(), profile))
+    for_each_scalar(st, [&](const char* k, auto& v) {
+      using T = std::remove_reference_t<decltype(v)>;
+      if constexpr (std::is_same_v<T, double>)
+        v = read_attribute<double>(file, k, H5T_NATIVE_DOUBLE);
+      else
+        v = static_cast<T>(read_attribute<std::int64_t>(file, k, H5T_NATIVE_INT64));
+    });
+    const auto hash = static_cast<std::uint64_t>(read_attribute<std::int64_t>(file, "content_hash", H5T_NATIVE_INT64));
+    if (hash != content_hash(st, columns_of(st), st.rng.state(), profile))
       throw CheckpointError("its content hash does not match (the file is corrupted)");
     return st;
   } catch (const h5::Error& e) {
