@@ -21,7 +21,8 @@ add_executable(jamdem_tests
   test_blow_up.cpp
   test_plan.cpp
   test_campaign.cpp
-  test_portable.cpp)
+  test_portable.cpp
+  test_checkpoint_format.cpp)
 target_link_libraries(jamdem_tests PRIVATE jamdem_core GTest::gtest_main)
 target_compile_definitions(jamdem_tests PRIVATE JAMDEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                                                 JAMDEM_BINARY="$<TARGET_FILE:jamdem>")
@@ -34,6 +35,11 @@ endif()
 # where spinning OpenMP barriers would starve each other.
 set(test_environment ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
 gtest_discover_tests(jamdem_tests DISCOVERY_TIMEOUT 60 PROPERTIES ${test_environment})
+# The determinism tests again with the default policy, which spins at
+# barriers before it sleeps: the spinning path is the one users run.
+# Alone (RUN_SERIAL), so that no other test's threads compete with the spin.
+gtest_discover_tests(jamdem_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "Determinism.*" TEST_SUFFIX ".default_wait"
+                     PROPERTIES ENVIRONMENT_MODIFICATION "OMP_WAIT_POLICY=unset:" RUN_SERIAL TRUE)
 
 # End-to-end tests of the binary: bad input is refused with a clear message.
 add_executable(jamdem_cli_tests test_cli.cpp)
@@ -49,6 +55,11 @@ gtest_discover_tests(jamdem_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES ${test_env
 add_test(NAME outputs.XdmfAndFigures
          COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_outputs.py $<TARGET_FILE:jamdem> ${CMAKE_SOURCE_DIR})
 set_tests_properties(outputs.XdmfAndFigures PROPERTIES ${test_environment})
+# ParaView's own reader, where pvpython is installed (a skip in ctest's
+# summary where it is not: Debian's paraview is too large for CI).
+add_test(NAME outputs.ParaViewReadsTheSnapshots
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_outputs.py $<TARGET_FILE:jamdem> ${CMAKE_SOURCE_DIR} --paraview)
+set_tests_properties(outputs.ParaViewReadsTheSnapshots PROPERTIES SKIP_RETURN_CODE 77 ${test_environment})
 
 # A campaign through a real one-node SLURM cluster (started and stopped by the
 # test, as root; tests/slurm/): every array task is signalled before its
