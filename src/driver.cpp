@@ -59,6 +59,7 @@ class Driver::Impl {
 
   void checkpoint() {
     series_.flush(true);  // the series holds every row the checkpoint counts, on disk
+    keep_series_copy(run_.path());
     write_checkpoint(run_.path(), st_, profile_.resolved);
     last_checkpoint_step_ = st_.step;
     last_checkpoint_ = Clock::now();

@@ -8,6 +8,7 @@
 #include "src/checkpoint.hpp"
 #include "src/driver.hpp"
 #include "src/format.hpp"
+#include "src/h5.hpp"
 #include "src/prepare.hpp"
 #include "src/run_directory.hpp"
 #include "src/series_writer.hpp"
@@ -101,7 +102,16 @@ RunResult resume_run(const fs::path& out, const RunOptions& options) {
   const std::string text = run.read_profile();
   const Profile profile = parse_profile(text, (out / "profile.toml").string());
   const std::string series_path = (out / "series.h5").string();
-  const SeriesWriter::Counts on_disk = SeriesWriter::counts_in(series_path);
+  const SeriesWriter::Counts on_disk = [&] {
+    try {
+      return SeriesWriter::counts_in(series_path);
+    } catch (const h5::Error& e) {
+      if (!restore_series_copy(out)) throw;
+      run.log(std::string("resume: series.h5 is damaged (") + e.what() +
+              "); restored the copy taken at the last checkpoint");
+      return SeriesWriter::counts_in(series_path);
+    }
+  }();
   auto loaded = load_newest_checkpoint(
       out, profile.resolved, [&](const std::string& why) { run.log("resume: " + why); },
       [&](const State& st) {

@@ -18,7 +18,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const char* const kOwnFiles[] = {"profile.toml", "log.txt", "series.h5", "status.toml", "summary.toml"};
+const char* const kOwnFiles[] = {"profile.toml", "log.txt",      "series.h5",
+                                 "series-at-checkpoint.h5", "status.toml", "summary.toml"};
 const char* const kProfile = "profile.toml";
 
 }  // namespace

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 
+#include "src/durable.hpp"
+
 namespace jamdem {
 
 namespace {
@@ -217,6 +219,25 @@ void SeriesWriter::flush(bool durable) {
   void* handle = nullptr;
   h5::check(H5Fget_vfd_handle(file_, H5P_DEFAULT, &handle), "file handle of " + path_);
   if (::fsync(*static_cast<int*>(handle)) != 0) throw h5::Error("cannot sync " + path_ + " to disk");
+}
+
+void keep_series_copy(const std::filesystem::path& run) {
+  const std::filesystem::path copy = run / "series-at-checkpoint.h5", tmp = run / "series-at-checkpoint.h5.tmp";
+  try {
+    std::filesystem::copy_file(run / "series.h5", tmp, std::filesystem::copy_options::overwrite_existing);
+    publish(tmp, copy);
+  } catch (const std::exception& e) {
+    throw h5::Error(std::string("cannot keep a copy of series.h5 at the checkpoint (") + e.what() +
+                    "): is the disk full or read-only? The last checkpoint and the output up to it are intact");
+  }
+}
+
+bool restore_series_copy(const std::filesystem::path& run) {
+  const std::filesystem::path copy = run / "series-at-checkpoint.h5", tmp = run / "series.h5.restoring";
+  if (!std::filesystem::exists(copy)) return false;
+  std::filesystem::copy_file(copy, tmp, std::filesystem::copy_options::overwrite_existing);
+  publish(tmp, run / "series.h5");
+  return true;
 }
 
 }  // namespace jamdem

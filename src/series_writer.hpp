@@ -7,6 +7,7 @@
 // a killed run leaves a file that opens, holding every row up to the last
 // flush.
 #include <map>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -63,5 +64,15 @@ class SeriesWriter {
   h5::Handle file_;
   Table series_, events_;
 };
+
+// HDF5 has no journal: a writer killed in the middle of a metadata write (a
+// SIGKILL can cut a write() short) may leave series.h5 unreadable, SWMR or
+// not. So every checkpoint first copies the flushed series to
+// RUN/series-at-checkpoint.h5 (durably, atomically), and a resume that cannot
+// read series.h5 starts again from that copy, which holds at least every row
+// the newest checkpoint counts.
+void keep_series_copy(const std::filesystem::path& run);
+// Put the copy back in place of a damaged series.h5; false when there is none.
+bool restore_series_copy(const std::filesystem::path& run);
 
 }  // namespace jamdem

@@ -220,6 +220,22 @@ TEST_F(Resume, NoIntactCheckpointIsAClearErrorAndDeletesNothing) {
   EXPECT_TRUE(fs::exists(dir / "broken" / "series.h5"));
 }
 
+TEST_F(Resume, ADamagedSeriesIsRestoredFromTheCopyOfTheLastCheckpoint) {
+  ASSERT_EQ(run("reference"), 0) << read_file(log);
+  Process p = start({"run", profile.string(), "--out", (dir / "torn").string()}, 2, log);
+  wait_for(dir / "torn", "[compression]");
+  ::kill(p.pid, SIGKILL);
+  p.wait();
+  // What a write cut short by the kill can leave: a file HDF5 cannot read.
+  const fs::path series = dir / "torn" / "series.h5";
+  fs::resize_file(series, fs::file_size(series) / 3);
+  ASSERT_EQ(resume("torn", 1), 0) << read_file(log);
+  EXPECT_NE(read_file(dir / "torn" / "log.txt").find("restored the copy taken at the last checkpoint"),
+            std::string::npos)
+      << read_file(dir / "torn" / "log.txt");
+  expect_same_run("reference", "torn");
+}
+
 TEST_F(Resume, OneWriterPerRunDirectory) {
   Process p = start({"run", profile.string(), "--out", (dir / "busy").string()}, 1, log);
   wait_for(dir / "busy", "phase mix");
