@@ -84,8 +84,11 @@ h5::Handle open_series(const fs::path& run) {
 
 }  // namespace
 
-std::vector<double> read_series_column(const fs::path& run, const std::string& dataset) {
-  return read_column(open_series(run), dataset);
+std::vector<std::vector<double>> read_series_columns(const fs::path& run, const std::vector<std::string>& datasets) {
+  const h5::Handle file = open_series(run);
+  std::vector<std::vector<double>> columns;
+  for (const std::string& d : datasets) columns.push_back(read_column(file, d));
+  return columns;
 }
 
 std::string analyze_run(const fs::path& run) {

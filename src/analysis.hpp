@@ -33,9 +33,11 @@ StateLine fit_state_line(const std::vector<double>& phi, const std::vector<doubl
 // phi where K first falls through 1 (NaN if it never does).
 double first_jamming(const std::vector<double>& phi, const std::vector<double>& K);
 
-// One dataset of RUN/series.h5 (e.g. "events/participant_fraction") as
-// doubles; empty when the run has none.
-std::vector<double> read_series_column(const std::filesystem::path& run, const std::string& dataset);
+// Datasets of RUN/series.h5 (e.g. "events/participant_fraction") as
+// doubles, in the order asked, from one opening of the file; a dataset the
+// run does not have comes back empty.
+std::vector<std::vector<double>> read_series_columns(const std::filesystem::path& run,
+                                                     const std::vector<std::string>& datasets);
 
 // Analyze one run, write RUN/summary.toml, and return its text.
 std::string analyze_run(const std::filesystem::path& run);

@@ -93,16 +93,15 @@ std::string analyze_campaign(const Campaign& c) {
       phi_iso.push_back(s.at_path("jamming.phi_isostatic").value_or(kNaN));
       const toml::array* lines = s["state_line"].as_array();
       p0.push_back(lines && !lines->empty() ? (*lines)[0].as_table()->at_path("p0_reduced").value_or(kNaN) : kNaN);
-      const std::vector<double> phi = read_series_column(run, "series/phi");
+      const auto columns =
+          read_series_columns(run, {"series/phi", "events/phi_start", "events/phi_end", "events/participant_fraction",
+                                    "events/pressure_before", "events/pressure_after", "events/truncated"});
+      const std::vector<double>&phi = columns[0], &from = columns[1], &to = columns[2], &fraction = columns[3],
+                                 &before = columns[4], &after = columns[5], &truncated = columns[6];
       const double d_over_k = [&] {  // reduced pressure: p <d>/k_n, from the run's profile
         const Profile p = parse_profile(m.run->profile, m.run->name);
         return p.scene.mean_diameter / p.scene.material.stiffness;
       }();
-      const auto from = read_series_column(run, "events/phi_start"), to = read_series_column(run, "events/phi_end"),
-                 fraction = read_series_column(run, "events/participant_fraction"),
-                 before = read_series_column(run, "events/pressure_before"),
-                 after = read_series_column(run, "events/pressure_after"),
-                 truncated = read_series_column(run, "events/truncated");
       int complete = 0;
       for (std::size_t e = 0; e < from.size(); ++e) {
         if (e < truncated.size() && truncated[e] != 0) continue;

@@ -4,7 +4,6 @@
 // made on its own with `jamdem run`; a failing run does not stop the others.
 #include <gtest/gtest.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -18,8 +17,6 @@
 #include "src/run_directory.hpp"
 #include "tests/run_binary.hpp"
 #include "tests/support.hpp"
-
-extern char** environ;
 
 namespace jamdem::test {
 namespace {
@@ -53,23 +50,6 @@ const char* kRuns[] = {"rate--2e-04_seed-3", "rate--2e-04_seed-4", "rate--4e-04_
 std::string read_file(const fs::path& p) {
   std::ifstream in(p);
   return std::string(std::istreambuf_iterator<char>(in), {});
-}
-
-pid_t spawn(const std::vector<std::string>& args) {
-  std::vector<std::string> all = {JAMDEM_BINARY};
-  all.insert(all.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& s : all) argv.push_back(s.data());
-  argv.push_back(nullptr);
-  pid_t pid = -1;
-  EXPECT_EQ(posix_spawn(&pid, JAMDEM_BINARY, nullptr, nullptr, argv.data(), environ), 0);
-  return pid;
-}
-
-int wait_for_exit(pid_t pid) {
-  int status = 0;
-  waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
 }
 
 class Campaigns : public ::testing::Test {
@@ -132,7 +112,7 @@ class Campaigns : public ::testing::Test {
 
 TEST_F(Campaigns, KilledTaskAndKilledPoolResumeByRerunningBitwise) {
   // 1. SIGKILL one task: the pool reports it and finishes the others.
-  pid_t pool = spawn(pool_args());
+  pid_t pool = spawn(JAMDEM_BINARY, pool_args());
   wait_until_compressing(kRuns[0]);
   ASSERT_EQ(::kill(task_pid(kRuns[0]), SIGKILL), 0);
   EXPECT_EQ(wait_for_exit(pool), 1);
@@ -141,7 +121,7 @@ TEST_F(Campaigns, KilledTaskAndKilledPoolResumeByRerunningBitwise) {
   EXPECT_NE(status.output.find("3 done"), std::string::npos) << status.output;
 
   // 2. Rerun, and SIGKILL the pool itself while it runs: its task dies with it.
-  pool = spawn(pool_args());
+  pool = spawn(JAMDEM_BINARY, pool_args());
   wait_for_log(kRuns[0], "[compression]", wait_for_log(kRuns[0], "(resume from checkpoint-"));  // stepping again
   const pid_t orphan = task_pid(kRuns[0]);
   ASSERT_EQ(::kill(pool, SIGKILL), 0);
@@ -158,7 +138,7 @@ TEST_F(Campaigns, KilledTaskAndKilledPoolResumeByRerunningBitwise) {
   EXPECT_EQ(read_task(c, c.find(kRuns[0])).outcome, "running") << "task " << orphan << " outlived its pool";
 
   // 3. Rerun to the end.
-  EXPECT_EQ(wait_for_exit(spawn(pool_args())), 0);
+  EXPECT_EQ(wait_for_exit(spawn(JAMDEM_BINARY, pool_args())), 0);
   status = jamdem("campaign status " + out.string() + " --json");
   EXPECT_NE(status.output.find("\"done\" : 4"), std::string::npos) << status.output;
   EXPECT_TRUE(fs::exists(out / "ensemble.toml"));  // a finished campaign analyzes itself
@@ -166,7 +146,7 @@ TEST_F(Campaigns, KilledTaskAndKilledPoolResumeByRerunningBitwise) {
 }
 
 TEST_F(Campaigns, SigtermCheckpointsEveryRunAndExitsCleanly) {
-  const pid_t pool = spawn(pool_args());
+  const pid_t pool = spawn(JAMDEM_BINARY, pool_args());
   wait_until_compressing(kRuns[0]);
   wait_until_compressing(kRuns[1]);
   ASSERT_EQ(::kill(pool, SIGTERM), 0);
@@ -179,7 +159,7 @@ TEST_F(Campaigns, SigtermCheckpointsEveryRunAndExitsCleanly) {
     EXPECT_NE(read_file(run_dir(kRuns[k]) / "log.txt").find("stopped by SIGTERM"), std::string::npos);
   }
   EXPECT_EQ(look_at(c, c.find(kRuns[3])).state, RunState::Queued);
-  EXPECT_EQ(wait_for_exit(spawn(pool_args())), 0);
+  EXPECT_EQ(wait_for_exit(spawn(JAMDEM_BINARY, pool_args())), 0);
   expect_runs_equal_to_single_runs();
 }
 

@@ -3,9 +3,7 @@
 // final states for the same profile, and a run stopped by one continues in
 // the other as if it never stopped: a run may move between nodes.
 #include <gtest/gtest.h>
-#include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -14,9 +12,8 @@
 #include <thread>
 
 #include "src/checkpoint.hpp"
+#include "tests/run_binary.hpp"
 #include "tests/support.hpp"
-
-extern char** environ;
 
 namespace jamdem::test {
 namespace {
@@ -29,26 +26,7 @@ std::string read_file(const fs::path& p) {
 }
 
 #ifdef JAMDEM_PORTABLE_BINARY
-int run(const char* binary, const std::vector<std::string>& args, pid_t* started = nullptr) {
-  std::vector<std::string> all = {binary};
-  all.insert(all.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (auto& s : all) argv.push_back(s.data());
-  argv.push_back(nullptr);
-  pid_t pid = -1;
-  posix_spawn_file_actions_t quiet;
-  posix_spawn_file_actions_init(&quiet);
-  posix_spawn_file_actions_addopen(&quiet, 2, "/dev/null", O_WRONLY, 0);
-  EXPECT_EQ(posix_spawn(&pid, binary, &quiet, nullptr, argv.data(), environ), 0);
-  posix_spawn_file_actions_destroy(&quiet);
-  if (started) {
-    *started = pid;
-    return 0;
-  }
-  int status = 0;
-  waitpid(pid, &status, 0);
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+int run(const char* binary, const std::vector<std::string>& args) { return wait_for_exit(spawn(binary, args, true)); }
 
 void expect_same_run(const fs::path& a, const fs::path& b) {
   expect_identical_datasets(read_datasets(a / "series.h5"), read_datasets(b / "series.h5"), "series");
@@ -86,14 +64,12 @@ TEST(Portable, NativeAndPortableBuildsGiveTheSameBitsAndShareCheckpoints) {
   EXPECT_EQ(read_file(dir / "portable" / "log.txt").find(", native ("), std::string::npos);
 
   // Stopped by the native build in the compression, continued by the portable one.
-  pid_t pid = -1;
-  run(JAMDEM_BINARY, args({"run", profile, "--out", (dir / "moved").string()}), &pid);
+  const pid_t pid = spawn(JAMDEM_BINARY, args({"run", profile, "--out", (dir / "moved").string()}), true);
   for (int k = 0; k < 3000 && read_file(dir / "moved" / "log.txt").find("phase compression") == std::string::npos; ++k)
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   ::kill(pid, SIGTERM);
-  int status = 0;
-  waitpid(pid, &status, 0);
+  wait_for_exit(pid);
   ASSERT_NE(read_file(dir / "moved" / "log.txt").find("stopped by SIGTERM"), std::string::npos);
   ASSERT_EQ(run(JAMDEM_PORTABLE_BINARY, {"resume", (dir / "moved").string(), "--threads", "1"}), 0);
   expect_same_run(dir / "native", dir / "moved");
