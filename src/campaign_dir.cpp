@@ -133,10 +133,14 @@ Campaign open_campaign(const Plan& plan, const fs::path& dir, bool add) {
       if (!planned.count(r.name)) missing += "\n  " + r.name;
     for (const CampaignRun& w : wanted.runs) {
       const auto it = std::find_if(c.runs.begin(), c.runs.end(), [&](const CampaignRun& r) { return r.name == w.name; });
-      if (it == c.runs.end())
+      if (it == c.runs.end()) {
         added += "\n  " + w.name;
-      else if (it->profile != w.profile)
-        changed += "\n  " + w.name + ": " + differing_keys(it->profile, w.profile);
+        continue;
+      }
+      // The stored profile under today's defaults: a key added to jamdem
+      // since the campaign began changes no run.
+      const std::string stored = parse_profile(it->profile, it->name).resolved;
+      if (stored != w.profile) changed += "\n  " + w.name + ": " + differing_keys(stored, w.profile);
     }
     const std::string fix = "; nothing was changed. Keep the plan as it was, or start the new plan in another --out";
     if (!changed.empty() || !missing.empty())

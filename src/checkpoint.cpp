@@ -6,6 +6,7 @@
 
 #include "src/durable.hpp"
 #include "src/h5.hpp"
+#include "src/phase_plan.hpp"
 #include "src/profile.hpp"
 #include "revision.hpp"
 
@@ -233,7 +234,7 @@ fs::path write_checkpoint(const fs::path& run, const State& st, const std::strin
     h5::write_attribute(file, "profile", profile);
     // For readers (bench/compare-lammps) and for a refusal's message: not
     // part of the state, not hashed.
-    h5::write_attribute(file, "box_length", st.box_length(parse_profile(profile, "<checkpoint>").dt()));
+    h5::write_attribute(file, "box_length", st.box_length(phase_dt(parse_profile(profile, "<checkpoint>"), st.phase)));
     h5::write_attribute(file, "revision", std::string(kRevision));
     h5::write_attribute(file, "content_hash", static_cast<std::int64_t>(content_hash(st, c, rng, profile)));
     h5::check(H5Fflush(file, H5F_SCOPE_GLOBAL), "flush " + tmp.string());

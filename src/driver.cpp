@@ -34,7 +34,7 @@ class Driver::Impl {
  public:
   Impl(const Profile& profile, RunDirectory& run, State& st, SeriesWriter& series, const RunOptions& options)
       : profile_(profile), run_(run), st_(st), series_(series), engine_(profile, st), phases_(phase_plan(profile)),
-        snapshots_(run.path(), st.snapshots.count), dt_(profile.dt()), solid_(solid_volume(st.particles)),
+        snapshots_(run.path(), st.snapshots.count), dt_(phase_dt(profile, st.phase)), solid_(solid_volume(st.particles)),
         adapt_threads_(options.adapt_threads), tuner_(omp_get_max_threads()) {
     for (const PhasePlan& ph : phases_) total_steps_ += ph.steps;
   }
@@ -42,8 +42,10 @@ class Driver::Impl {
   void enter(Phase phase) { enter(phases_[static_cast<std::size_t>(phase)]); }
   void enter(const PhasePlan& ph) {
     const Phase phase = ph.phase;
-    st_.phase_start_box = st_.box_length(dt_);
+    st_.phase_start_box = st_.box_length(dt_);  // at the time step of the phase before
     st_.phase_start_step = st_.step;
+    dt_ = phase_dt(profile_, phase);
+    engine_.change_dt(dt_);
     st_.phase = ph.phase;
     st_.strain_rate = ph.rate;
     st_.phase_steps = ph.steps;
@@ -134,7 +136,7 @@ class Driver::Impl {
     const auto taken_at = [&](std::int64_t step) { return m.count > 0 && m.previous_step == step; };
     if (when.events && d.started) {
       Event& e = st_.events.current;
-      const SnapshotRow before{e.start_step, static_cast<double>(e.start_step) * dt_, e.phi_start,
+      const SnapshotRow before{e.start_step, compression_time(profile_, st_, e.start_step), e.phi_start,
                                st_.box_length_at(e.start_step, dt_), e.pressure_before, &st_.events.reference};
       e.snapshot_before = taken_at(e.start_step)
                               ? m.count - 1

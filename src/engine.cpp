@@ -28,7 +28,7 @@ Engine::Engine(const Profile& profile, State& state)
     : state_(state),
       law_{profile.scene.material.stiffness, profile.scene.material.viscosity},
       background_viscosity_(profile.scene.material.background_viscosity),
-      dt_(profile.dt()),
+      dt_(phase_dt(profile, state.phase)),
       skin_(profile.numerics.skin * profile.scene.mean_diameter),
       range_(*std::max_element(state.particles.diameter.begin(), state.particles.diameter.end()) + skin_) {
   velocity_.resize(state.particles.size());
@@ -65,6 +65,16 @@ double Engine::largest_moved2(int team, int parity) const {
   return moved2;
 }
 
+void Engine::change_dt(double dt) {
+  if (dt == dt_) return;
+  const double ratio = dt / dt_;
+  Particles& p = state_.particles;
+  for (auto* ds : {&p.dsx, &p.dsy, &p.dsz})
+    for (double& u : *ds) u *= ratio;
+  dt_ = dt;
+  republish_ = true;
+}
+
 void Engine::run(std::int64_t count, bool measure_last) {
   tallies_.resize(static_cast<std::size_t>(omp_get_max_threads()));
   Failure failure = Failure::None;
@@ -91,14 +101,17 @@ void Engine::run(std::int64_t count, bool measure_last) {
       // A list built by another team (the thread count changed) has the
       // other team's shares and ghosts: build it again (no bit depends on
       // when lists are built).
-      if (list_.builds == 0 || list_.team != team || 2 * moved >= list_.displacement_margin(L)) {
+      if (list_.builds == 0 || list_.team != team || republish_ || 2 * moved >= list_.displacement_margin(L)) {
         std::vector<double> busy(static_cast<std::size_t>(team));
         for (int t = 0; t < team; ++t) busy[static_cast<std::size_t>(t)] = tallies_[static_cast<std::size_t>(t)].busy;
         rebuild_neighbours(state_.particles, L, skin_, grid_, list_, &busy);
         mine.busy = 0;
         packed_.resize(state_.particles, list_, buffer);  // this team's shares, ghosts and exports
 #pragma omp single
-        contacts_.resize(state_.particles.size(), list_.entries());
+        {
+          contacts_.resize(state_.particles.size(), list_.entries());
+          republish_ = false;  // every thread has taken the decision (the build has barriers)
+        }
         moved2 = 0;
       }
       const bool measure = measure_last && k == count - 1;

@@ -20,6 +20,7 @@
 #include "kernels/integrate.hpp"
 #include "kernels/neighbours.hpp"
 #include "kernels/team_barrier.hpp"
+#include "src/phase_plan.hpp"
 #include "src/profile.hpp"
 #include "src/state.hpp"
 
@@ -47,6 +48,10 @@ class Engine {
   // Throw BlowUp if any overlap exceeds `limit` diameters (after a measuring step).
   void check_overlaps(double limit) const;
 
+  // The time step from now on (a new phase's): the displacements of the last
+  // step are scaled to it, so that velocities carry over, and the next step
+  // rebuilds the lists and publishes the particles afresh.
+  void change_dt(double dt);
   double dt() const { return dt_; }
   double box_length() const { return state_.box_length(dt_); }
   const State& state() const { return state_; }
@@ -60,6 +65,7 @@ class Engine {
   ContactLaw law_;
   double background_viscosity_;
   double dt_;
+  bool republish_ = false;  // change_dt: the published records hold the old displacements
   double skin_;
   CellGrid grid_;
   NeighbourList list_;

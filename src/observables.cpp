@@ -18,7 +18,7 @@ Sample observe(const Profile& profile, const Engine& engine, SeriesMemory& memor
   const double nan = std::numeric_limits<double>::quiet_NaN();
   Sample s;
   s.step = st.step - 1;  // the measured step is the one just advanced from
-  s.time = static_cast<double>(s.step) * engine.dt();
+  s.time = compression_time(profile, st, s.step);
   s.box_length = st.box_length_at(s.step, engine.dt());
   const double L = s.box_length, V = L * L * L;
   s.phi = solid_volume(p) / V;

@@ -14,14 +14,24 @@ std::int64_t steps_between(double phi0, double phi1, double rate, double dt) {
 
 }  // namespace
 
+double phase_dt(const Profile& p, Phase phase) {
+  return phase == Phase::Compression || phase == Phase::Done ? p.dt() : p.prepare_dt();
+}
+
+double compression_time(const Profile& p, const State& st, std::int64_t step) {
+  // The compression started at st.phase_start_step: before it, every step
+  // was one of prepare_dt. The second term is exactly 0 when the two agree.
+  return static_cast<double>(step) * p.dt() + static_cast<double>(st.phase_start_step) * (p.prepare_dt() - p.dt());
+}
+
 std::vector<PhasePlan> phase_plan(const Profile& p) {
   const Protocol& pr = p.protocol;
-  const double dt = p.dt(), tc = p.contact_time();
+  const double dt = p.prepare_dt(), tc = p.contact_time();
   return {
       {Phase::Mix, 0.0, static_cast<std::int64_t>(std::ceil(pr.mix_time * tc / dt))},
       {Phase::FastCompression, pr.prepare_rate, steps_between(pr.phi_prepare, pr.phi_start, pr.prepare_rate, dt)},
       {Phase::Relax, 0.0, static_cast<std::int64_t>(std::ceil(pr.relax_time * tc / dt))},
-      {Phase::Compression, pr.rate, steps_between(pr.phi_start, pr.phi_end, pr.rate, dt)},
+      {Phase::Compression, pr.rate, steps_between(pr.phi_start, pr.phi_end, pr.rate, p.dt())},
   };
 }
 

@@ -1,7 +1,9 @@
 #pragma once
 // The protocol's phases and their lengths in steps (SPEC section 5): mixing
 // at a fixed box, the fast compression to phi_start, relaxation, and the
-// compression at the profile's rate.
+// compression at the profile's rate. The first three run at the
+// preparation's time step (numerics.prepare_dt_over_tc), the compression at
+// numerics.dt_over_tc.
 #include <cstdint>
 #include <vector>
 
@@ -15,6 +17,14 @@ struct PhasePlan {
   double rate;  // edot_v of the phase (0: fixed box)
   std::int64_t steps;
 };
+
+// The time step of `phase` (Done: the compression's, its last).
+double phase_dt(const Profile& p, Phase phase);
+
+// The time at `step` of a state in the compression phase (or done), from the
+// start of the preparation: the preparation's steps at its dt, then the
+// compression's. With one dt for both it is step * dt, to the bit.
+double compression_time(const Profile& p, const State& st, std::int64_t step);
 
 // The protocol's phases, indexed by Phase.
 std::vector<PhasePlan> phase_plan(const Profile& p);

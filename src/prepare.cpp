@@ -118,7 +118,7 @@ State prepare(const Profile& profile) {
     pz += m * vz[i];
     mass += m;
   }
-  const double dt = profile.dt();
+  const double dt = profile.prepare_dt();  // the first phase's
   for (std::size_t i = 0; i < n; ++i) {  // zero total momentum
     p.dsx[i] = (vx[i] - px / mass) * dt / L;
     p.dsy[i] = (vy[i] - py / mass) * dt / L;

@@ -42,6 +42,8 @@ const Key kKeys[] = {
     {"protocol.rate", Kind::Rate, "\"S\"",
      "label S, XS, XXS, XXXS, XXXXS (compression), or edot_v as a number (negative compresses)"},
     {"numerics.dt_over_tc", Kind::Real, "0.02", "time step as a fraction of t_c of the two smallest spheres"},
+    {"numerics.prepare_dt_over_tc", Kind::Real, "",
+     "time step of the preparation (mix, fast compression, relax) as a fraction of t_c (default: dt_over_tc)"},
     {"numerics.skin", Kind::Real, "0.1", "neighbour-list skin, in units of <d>"},
     {"numerics.force_dt", Kind::Boolean, "false", "allow dt beyond the stability limit (0.184 t_c)"},
     {"output.every_phi", Kind::Real, "1e-4", "time-series row every this change of phi"},
@@ -307,6 +309,16 @@ Profile parse_profile(const std::string& text, const std::string& source,
                     std::to_string(kStableDtOverTc) +
                     " of the Verlet integrator in a packing; use a smaller value (0.02 is the "
                     "default) or set numerics.force_dt = true to run anyway");
+  if (t.at_path("numerics.prepare_dt_over_tc")) {
+    nu.prepare_dt_over_tc = number(t, "numerics.prepare_dt_over_tc");
+    check.require(nu.prepare_dt_over_tc > 0, "numerics.prepare_dt_over_tc", "must be positive");
+    check.require(nu.prepare_dt_over_tc <= kStableDtOverTc || nu.force_dt, "numerics.prepare_dt_over_tc",
+                  "= " + std::to_string(nu.prepare_dt_over_tc) + " is beyond the stability limit " +
+                      std::to_string(kStableDtOverTc) + "; use a smaller value or set numerics.force_dt = true");
+  } else {
+    nu.prepare_dt_over_tc = nu.dt_over_tc;
+    t["numerics"].as_table()->insert("prepare_dt_over_tc", nu.prepare_dt_over_tc);
+  }
   nu.skin = number(t, "numerics.skin");
   check.require(nu.skin > 0 && nu.skin < 1, "numerics.skin", "must lie between 0 and 1 (units of <d>)");
 

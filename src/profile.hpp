@@ -40,6 +40,7 @@ struct Protocol {
 
 struct Numerics {
   double dt_over_tc = 0;
+  double prepare_dt_over_tc = 0;  // the preparation's (mix, fast compression, relax)
   double skin = 0;  // in units of <d>
   bool force_dt = false;
 };
@@ -77,7 +78,8 @@ struct Profile {
   std::string resolved;  // the complete profile, defaults filled in, as TOML
 
   double contact_time() const;  // t_c of the two smallest spheres
-  double dt() const { return numerics.dt_over_tc * contact_time(); }
+  double dt() const { return numerics.dt_over_tc * contact_time(); }  // the compression's
+  double prepare_dt() const { return numerics.prepare_dt_over_tc * contact_time(); }
 };
 
 // Parse profile text; `overrides` are "key=value" strings (--set).

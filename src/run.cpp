@@ -33,6 +33,7 @@ SeriesAttributes attributes(const Profile& p, const State& st) {
                {"contact_time", small.contact_time},
                {"restitution", small.restitution},
                {"dt", p.dt()},
+               {"prepare_dt", p.prepare_dt()},
                {"K0", p.output.elastic_K0},
                {"rate", p.protocol.rate}};
   a.integers = {{"particles", s.particles}, {"seed", static_cast<std::int64_t>(s.seed)}};
@@ -51,6 +52,9 @@ void log_start(RunDirectory& run, const Profile& profile, const State& st, const
                  kRevision, build_isa(), what, static_cast<long long>(profile.scene.particles), third_moment(st.particles),
                  small.contact_time, small.restitution, profile.dt(), 1 / profile.numerics.dt_over_tc,
                  profile.protocol.rate, omp_get_max_threads()));
+  if (profile.numerics.prepare_dt_over_tc != profile.numerics.dt_over_tc)
+    run.log(format("the preparation runs at dt = %.6g (t_c/%.4g)", profile.prepare_dt(),
+                   1 / profile.numerics.prepare_dt_over_tc));
 }
 
 // A finished campaign writes its RUN/summary.toml (what `jamdem analyze`
@@ -100,7 +104,11 @@ RunResult time_compression(const Profile& profile, State st, const fs::path& out
 RunResult resume_run(const fs::path& out, const RunOptions& options) {
   RunDirectory run(out, RunDirectory::Mode::Resume);
   const std::string text = run.read_profile();
-  const Profile profile = parse_profile(text, (out / "profile.toml").string());
+  Profile profile = parse_profile(text, (out / "profile.toml").string());
+  // The run's profile is the text it recorded: its checkpoints are bound to
+  // that text, and a key added to jamdem since (parsed at its default)
+  // must not make them another profile's.
+  profile.resolved = text;
   const std::string series_path = (out / "series.h5").string();
   const SeriesWriter::Counts on_disk = [&] {
     try {

@@ -97,11 +97,15 @@ TEST_F(CheckpointFormat, TheVersion5FixtureResumesBitwise) {
   fs::copy(dir / "reference", dir / "resumed", fs::copy_options::recursive);
   for (const fs::path& c : list_checkpoints(dir / "resumed")) fs::remove(c);
   fs::copy_file(kCheckpoint, dir / "resumed" / kCheckpoint.filename());
+  // The run directory as the older jamdem left it: its profile.toml lacks
+  // the keys added since (they take their defaults).
+  fs::copy_file(kFixture / "profile.toml", dir / "resumed" / "profile.toml", fs::copy_options::overwrite_existing);
   resume_run(dir / "resumed");
   expect_identical_datasets(read_datasets(dir / "reference" / "series.h5"),
                             read_datasets(dir / "resumed" / "series.h5"), "the fixture resumed");
   const State a = read_checkpoint(list_checkpoints(dir / "reference").front(), profile.resolved);
-  const State b = read_checkpoint(list_checkpoints(dir / "resumed").front(), profile.resolved);
+  const fs::path last = list_checkpoints(dir / "resumed").front();
+  const State b = read_checkpoint(last, checkpoint_profile(last));
   EXPECT_EQ(a.step, b.step);
   EXPECT_EQ(a.particles.sx, b.particles.sx);
   EXPECT_EQ(a.particles.dsx, b.particles.dsx);

@@ -128,6 +128,34 @@ TEST_F(Plans, AChangedPlanIsRefusedNamingTheRunsAndKeys) {
   EXPECT_EQ(read_campaign(out).runs.size(), 3u);
 }
 
+// A campaign begun by an older jamdem stored its runs' profiles without the
+// keys added since: under today's defaults they are the same profiles, and
+// re-running the plan continues it.
+TEST_F(Plans, AKeyAddedToJamdemSinceTheCampaignBeganChangesNoRun) {
+  const fs::path out = dir / "campaign";
+  const Plan plan = parse("[axes]\nscene.seed = [1, 2]\n");
+  open_campaign(plan, out, false);
+  for (const char* name : {"seed-1", "seed-2"}) {
+    const fs::path stored = out / "profiles" / (std::string(name) + ".toml");
+    std::ifstream in(stored);
+    std::string text, line;
+    while (std::getline(in, line))
+      if (line.find("prepare_dt_over_tc") == std::string::npos) text += line + "\n";
+    ASSERT_NE(text, read_campaign(out).runs[0].profile);
+    std::ofstream(stored) << text;
+  }
+  EXPECT_NO_THROW(open_campaign(plan, out, false));
+  const std::string changed = [&] {
+    try {
+      open_campaign(parse("[axes]\nscene.seed = [1, 2]\n[numerics]\nprepare_dt_over_tc = 0.01\n"), out, false);
+    } catch (const CampaignError& e) {
+      return std::string(e.what());
+    }
+    return std::string("(accepted)");
+  }();
+  EXPECT_NE(changed.find("numerics.prepare_dt_over_tc 0.02 -> 0.01"), std::string::npos) << changed;
+}
+
 TEST_F(Plans, ADirectoryHoldingOtherFilesIsRefused) {
   std::ofstream(dir / "other.txt") << "mine";
   try {
