@@ -36,22 +36,8 @@ void write_durably(const fs::path& file, const std::string& text) {
   publish(tmp, file);
 }
 
-// Leaves of a resolved profile, for saying which keys differ.
-std::map<std::string, std::string> leaves(const std::string& profile) {
-  std::map<std::string, std::string> out;
-  const toml::table t = toml::parse(profile);
-  for (const auto& [section, node] : t)
-    if (const toml::table* sec = node.as_table())
-      for (const auto& [key, value] : *sec) {
-        std::ostringstream v;
-        value.visit([&](const auto& x) { v << x; });
-        out[std::string(section.str()) + "." + std::string(key.str())] = v.str();
-      }
-  return out;
-}
-
 std::string differing_keys(const std::string& before, const std::string& after) {
-  const auto a = leaves(before), b = leaves(after);
+  const auto a = profile_values(before), b = profile_values(after);
   std::string out;
   for (const auto& [key, value] : b) {
     const auto it = a.find(key);

@@ -306,15 +306,18 @@ State read_checkpoint(const fs::path& file_path, const std::string& profile) {
   }
 }
 
-std::string checkpoint_profile(const fs::path& file_path) {
+CheckpointOrigin checkpoint_origin(const fs::path& file_path) {
   h5::quiet();
   try {
     h5::Handle file(h5::check(H5Fopen(file_path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "open"), H5Fclose);
-    return read_text_attribute(file, "profile");
+    return {read_text_attribute(file, "profile"), read_text_attribute(file, "revision"),
+            read_attribute<std::int64_t>(file, "content_hash", H5T_NATIVE_INT64)};
   } catch (const h5::Error& e) {
     throw CheckpointError("cannot read " + file_path.string() + ": " + e.what());
   }
 }
+
+std::string checkpoint_profile(const fs::path& file_path) { return checkpoint_origin(file_path).profile; }
 
 std::optional<Loaded> load_newest_checkpoint(const fs::path& run, const std::string& profile,
                                              const std::function<void(const std::string&)>& report,

@@ -30,6 +30,13 @@ State read_checkpoint(const std::filesystem::path& file, const std::string& prof
 // The resolved profile a checkpoint was written under.
 std::string checkpoint_profile(const std::filesystem::path& file);
 
+// That, the revision of the jamdem that wrote it and its content hash.
+struct CheckpointOrigin {
+  std::string profile, revision;
+  std::int64_t content_hash = 0;
+};
+CheckpointOrigin checkpoint_origin(const std::filesystem::path& file);
+
 // Checkpoints in RUN, newest first.
 std::vector<std::filesystem::path> list_checkpoints(const std::filesystem::path& run);
 

@@ -43,6 +43,10 @@ int main(int argc, char** argv) {
   run->add_option("--set", overrides, "override a profile key, e.g. --set scene.particles=500")
       ->take_all();
   run->add_flag("--overwrite", overwrite, "replace the output of an existing run directory");
+  std::string from;
+  run->add_option("--from", from,
+                  "start from another run's state: RUN (its newest checkpoint) or RUN:step=S; without a profile, "
+                  "RUN's own profile (with --set)");
 
   std::string run_dir;
   CLI::App* resume = app.add_subcommand("resume", "continue a stopped run from its newest intact checkpoint");
@@ -94,6 +98,21 @@ int main(int argc, char** argv) {
     const jamdem::RunOptions options{threads == 0 && std::getenv("OMP_NUM_THREADS") == nullptr};
     if (*resume) {
       jamdem::resume_run(run_dir, options);
+      return 0;
+    }
+    if (!from.empty()) {
+      const jamdem::BranchPoint at = jamdem::parse_branch_point(from);
+      const jamdem::Profile profile =
+          profile_path.empty()
+              ? jamdem::parse_profile(jamdem::parent_profile_text(at), (at.run / "profile.toml").string(), overrides)
+              : jamdem::load_profile(profile_path, overrides);
+      jamdem::Branch branch = jamdem::load_branch(at, profile);
+      if (out.empty())
+        out = (fs::path("runs") / (profile_path.empty() ? at.run.filename().string() + "-branch-" +
+                                                             std::to_string(branch.step)
+                                                       : fs::path(profile_path).stem().string()))
+                  .string();
+      jamdem::start_branch(profile, std::move(branch), out, overwrite, options);
       return 0;
     }
     if (profile_path.empty()) profile_path = default_profile();

@@ -4,15 +4,9 @@
 
 namespace jamdem {
 
-namespace {
-
-// Steps to strain a box at volumetric rate edot_v from phi0 to phi1
-// (V ~ 1/phi, so edot_v t = -ln(phi1/phi0)).
 std::int64_t steps_between(double phi0, double phi1, double rate, double dt) {
   return static_cast<std::int64_t>(std::ceil(-std::log(phi1 / phi0) / (rate * dt)));
 }
-
-}  // namespace
 
 double phase_dt(const Profile& p, Phase phase) {
   return phase == Phase::Compression || phase == Phase::Done ? p.dt() : p.prepare_dt();

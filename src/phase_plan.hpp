@@ -18,6 +18,10 @@ struct PhasePlan {
   std::int64_t steps;
 };
 
+// Steps to strain a box at volumetric rate edot_v from phi0 to phi1
+// (V ~ 1/phi, so edot_v t = -ln(phi1/phi0)).
+std::int64_t steps_between(double phi0, double phi1, double rate, double dt);
+
 // The time step of `phase` (Done: the compression's, its last).
 double phase_dt(const Profile& p, Phase phase);
 

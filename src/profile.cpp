@@ -366,6 +366,19 @@ Profile load_profile(const std::string& path, const std::vector<std::string>& ov
   return parse_profile(text.str(), path, overrides);
 }
 
+std::map<std::string, std::string> profile_values(const std::string& resolved) {
+  std::map<std::string, std::string> out;
+  const toml::table t = toml::parse(resolved);
+  for (const auto& [section, node] : t)
+    if (const toml::table* sec = node.as_table())
+      for (const auto& [key, value] : *sec) {
+        std::ostringstream v;
+        value.visit([&](const auto& x) { v << x; });
+        out[std::string(section.str()) + "." + std::string(key.str())] = v.str();
+      }
+  return out;
+}
+
 std::string profile_reference() {
   std::string out = "| key | type | default | meaning |\n|---|---|---|---|\n";
   for (const Key& k : kKeys)

@@ -4,6 +4,7 @@
 // output. Every key, its type, default and meaning is in the table in
 // profile.cpp; the README's profile section is generated from the same words.
 #include <cstdint>
+#include <map>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -94,6 +95,10 @@ double rate_from_label(const std::string& label, double time_unit);
 // says so and names the keys of its section.
 bool is_profile_key(const std::string& path);
 std::string unknown_key_message(const std::string& path);
+
+// Every key of a resolved profile ("scene.seed") with its value as TOML
+// text, for saying which keys two profiles differ in.
+std::map<std::string, std::string> profile_values(const std::string& resolved);
 
 // Markdown table of every key (for the README).
 std::string profile_reference();

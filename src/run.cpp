@@ -90,6 +90,36 @@ RunResult start_run(const Profile& profile, const fs::path& out, bool overwrite,
   return summarize(run, r);
 }
 
+RunResult start_branch(const Profile& profile, Branch from, const fs::path& out, bool overwrite,
+                       const RunOptions& options) {
+  std::error_code ec;
+  if (fs::equivalent(out, from.parent, ec))
+    throw RunDirectoryError("--out " + out.string() + " is the parent run itself; give the branch its own directory");
+  RunDirectory run(out, overwrite ? RunDirectory::Mode::Overwrite : RunDirectory::Mode::Create);
+  run.write_profile(profile.resolved);
+  State& st = from.state;
+  log_start(run, profile, st, "branch");
+  run.log(format("branch of %s from %s: step %lld, phi = %.6f (written by jamdem %s, content hash %016llx); %s",
+                 from.parent.c_str(), from.checkpoint.filename().c_str(), static_cast<long long>(from.step), from.phi,
+                 from.revision.c_str(), static_cast<unsigned long long>(from.content_hash),
+                 from.continues_clock ? "the parent's compression goes on" : "a new compression from there"));
+  SeriesAttributes a = attributes(profile, st);
+  a.texts["branch_of"] = from.parent.string();
+  a.texts["branch_checkpoint"] = from.checkpoint.filename().string();
+  a.texts["branch_revision"] = from.revision;
+  a.integers["branch_step"] = from.step;
+  a.integers["branch_content_hash"] = from.content_hash;
+  a.numbers["branch_phi"] = from.phi;
+  RunResult r;
+  {
+    SeriesWriter series((out / "series.h5").string(), a);
+    Driver driver(profile, run, st, series, options);
+    driver.checkpoint();
+    r = driver.run();
+  }
+  return summarize(run, r);
+}
+
 RunResult time_compression(const Profile& profile, State st, const fs::path& out, std::int64_t steps) {
   RunDirectory run(out, RunDirectory::Mode::Overwrite);
   run.write_profile(profile.resolved);

@@ -5,6 +5,7 @@
 // Either writes RUN/summary.toml when it finishes.
 #include <filesystem>
 
+#include "src/branch.hpp"
 #include "src/driver.hpp"
 #include "src/profile.hpp"
 #include "src/state.hpp"
@@ -13,6 +14,9 @@ namespace jamdem {
 
 RunResult start_run(const Profile& profile, const std::filesystem::path& out, bool overwrite,
                     const RunOptions& options = {});
+// A run that starts from another's checkpoint (src/branch.hpp), into `out`.
+RunResult start_branch(const Profile& profile, Branch from, const std::filesystem::path& out, bool overwrite,
+                       const RunOptions& options = {});
 RunResult resume_run(const std::filesystem::path& out, const RunOptions& options = {});
 
 // `steps` steps of compression at the profile's rate from a prepared state,

@@ -1,0 +1,146 @@
+#include "src/branch.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include "src/checkpoint.hpp"
+#include "src/format.hpp"
+#include "src/phase_plan.hpp"
+#include "src/prepare.hpp"
+#include "src/run_directory.hpp"
+
+namespace jamdem {
+
+namespace fs = std::filesystem;
+
+BranchPoint parse_branch_point(const std::string& spec) {
+  BranchPoint at;
+  const std::size_t colon = spec.rfind(':');
+  const bool with_step = colon != std::string::npos && spec.compare(colon + 1, 5, "step=") == 0;
+  at.run = fs::path(with_step ? spec.substr(0, colon) : spec).lexically_normal();
+  if (at.run.filename().empty()) at.run = at.run.parent_path();  // "runs/x/"
+  if (!with_step) return at;
+  const std::string value = spec.substr(colon + 6);
+  std::int64_t step = -1;
+  const auto [end, error] = std::from_chars(value.data(), value.data() + value.size(), step);
+  if (error != std::errc() || end != value.data() + value.size() || step < 0)
+    throw BranchError("--from " + spec + ": the step '" + value + "' is not a step number; write RUN:step=S");
+  at.step = step;
+  return at;
+}
+
+std::string parent_profile_text(const BranchPoint& at) {
+  const fs::path file = at.run / "profile.toml";
+  if (!fs::is_directory(at.run))
+    throw BranchError("--from " + at.run.string() + ": there is no such run directory");
+  std::ifstream in(file);
+  std::stringstream s;
+  s << in.rdbuf();
+  if (!in) throw BranchError("--from " + at.run.string() + ": it holds no profile.toml, so it is not a jamdem run");
+  return s.str();
+}
+
+namespace {
+
+// The scene keys in which two profiles differ, as "key a -> b, ...".
+std::string scene_differences(const Profile& parent, const Profile& child) {
+  const auto a = profile_values(parent.resolved), b = profile_values(child.resolved);
+  std::string out;
+  for (const auto& [key, value] : a) {
+    if (key.rfind("scene.", 0) != 0 && key.rfind("contact.", 0) != 0) continue;
+    const auto it = b.find(key);
+    if (it == b.end() || it->second != value) out += (out.empty() ? "" : ", ") + key + " " + value + " -> " + it->second;
+  }
+  return out;
+}
+
+// The checkpoint `at` names, read and verified.
+Loaded load_point(const BranchPoint& at, const std::string& profile_text) {
+  const std::string from = "--from " + at.run.string();
+  const std::vector<fs::path> kept = list_checkpoints(at.run);
+  if (kept.empty()) throw BranchError(from + ": it holds no checkpoint to branch from");
+  std::string why;
+  const auto report = [&](const std::string& line) { why += "\n  " + line; };
+  if (!at.step) {
+    std::optional<Loaded> newest = load_newest_checkpoint(at.run, profile_text, report, [](const State&) { return ""; });
+    if (!newest) throw BranchError(from + ": no intact checkpoint:" + why);
+    return std::move(*newest);
+  }
+  std::string steps;
+  for (const fs::path& file : kept) {
+    try {
+      State st = read_checkpoint(file, profile_text);
+      if (st.step == *at.step) return {std::move(st), file};
+      steps += (steps.empty() ? "" : ", ") + std::to_string(st.step);
+    } catch (const CheckpointError& e) {
+      report(file.filename().string() + ": " + e.what());
+    }
+  }
+  throw BranchError(from + ": it keeps no intact checkpoint of step " + std::to_string(*at.step) +
+                    " (it keeps the steps " + (steps.empty() ? "none" : steps) + ")" + why +
+                    "\nbranch from one of those, or from RUN alone for its newest");
+}
+
+}  // namespace
+
+Branch load_branch(const BranchPoint& at, const Profile& child) {
+  const std::string from = "--from " + at.run.string();
+  const std::string text = parent_profile_text(at);
+  if (RunDirectory::locked(at.run))
+    throw BranchError(from + ": a jamdem process is writing that run now; branch once it has stopped or finished");
+  const Profile parent = parse_profile(text, (at.run / "profile.toml").string());
+  if (const std::string d = scene_differences(parent, child); !d.empty())
+    throw BranchError(from + ": the branch's scene differs from the parent's (" + d +
+                      "); a branch keeps the parent's particles, so only the rate, phi_end, time step, skin, "
+                      "output, snapshot and event keys may change");
+  Loaded point = load_point(at, text);
+  Branch b;
+  b.parent = fs::absolute(at.run).lexically_normal();
+  b.checkpoint = point.file;
+  const CheckpointOrigin origin = checkpoint_origin(point.file);
+  b.revision = origin.revision;
+  b.content_hash = origin.content_hash;
+  State& st = point.state;
+  if (st.phase != Phase::Compression && st.phase != Phase::Done)
+    throw BranchError(from + ": its checkpoint " + point.file.filename().string() + " is in the " +
+                      phase_name(st.phase) + " phase; a branch starts from the compression: resume the parent "
+                      "until its compression has begun (`jamdem resume " + at.run.string() + "`)");
+  const double parent_dt = phase_dt(parent, st.phase);
+  const double L = st.box_length(parent_dt);
+  b.step = st.step;
+  b.phi = solid_volume(st.particles) / (L * L * L);
+
+  const Protocol& pr = child.protocol;
+  if ((pr.rate < 0) != (pr.phi_end > b.phi))
+    throw BranchError(from + ": the branch point is at phi = " + format("%.6f", b.phi) + ", and protocol.phi_end = " +
+                      format("%.6f", pr.phi_end) + " cannot be reached from there at a " +
+                      (pr.rate < 0 ? "compressing" : "decompressing") + " rate; set phi_end beyond the branch point");
+  b.continues_clock = pr.rate == parent.protocol.rate && child.dt() == parent_dt;
+  if (b.continues_clock) {
+    // The parent's compression goes on: the same phase start, a new end.
+    st.phase_steps = steps_between(parent.protocol.phi_start, pr.phi_end, pr.rate, child.dt());
+  } else {
+    for (auto* ds : {&st.particles.dsx, &st.particles.dsy, &st.particles.dsz})
+      for (double& u : *ds) u *= child.dt() / parent_dt;  // the same velocities at the new dt
+    st.phase_start_box = L;
+    st.phase_start_step = st.step;
+    st.strain_rate = pr.rate;
+    st.phase_steps = steps_between(b.phi, pr.phi_end, pr.rate, child.dt());
+  }
+  if (st.step >= st.phase_start_step + st.phase_steps)
+    throw BranchError(from + ": the parent is already past protocol.phi_end = " + format("%.6f", pr.phi_end) +
+                      " at its step " + std::to_string(st.step) + "; set phi_end beyond the branch point");
+  st.phase = Phase::Compression;
+  // The branch's own files start empty; what the detectors remember goes on.
+  st.series.rows = 0;
+  if (child.output.every_phi != parent.output.every_phi || !b.continues_clock) st.series.next_output_phi = b.phi;
+  st.events.events = 0;
+  st.events.current.snapshot_before = -1;  // the parent's snapshot, not the branch's
+  st.snapshots.count = 0;
+  b.state = std::move(st);
+  return b;
+}
+
+}  // namespace jamdem

@@ -1,0 +1,159 @@
+// Branching (src/branch.hpp): a branch with the parent's profile is the
+// parent's continuation bit for bit; one at another rate starts a fresh
+// compression at the branch point and says where it came from; bad branch
+// points are refused before anything is written.
+#include <gtest/gtest.h>
+#include <hdf5.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstring>
+
+#include "src/branch.hpp"
+#include "src/checkpoint.hpp"
+#include "src/h5.hpp"
+#include "src/run.hpp"
+#include "src/run_directory.hpp"
+#include "tests/run_binary.hpp"
+#include "tests/support.hpp"
+
+namespace jamdem::test {
+namespace {
+
+namespace fs = std::filesystem;
+
+const char* kParent = R"(
+[scene]
+particles = 300
+seed = 11
+[protocol]
+mix_time = 20.0
+prepare_rate = -1e-2
+relax_time = 20.0
+phi_start = 0.62
+phi_end = 0.665
+rate = -3e-4
+[output]
+every_phi = 2e-4
+checkpoint_every_steps = 3000
+)";
+
+std::vector<double> doubles(const std::vector<char>& raw) {
+  std::vector<double> v(raw.size() / sizeof(double));
+  std::memcpy(v.data(), raw.data(), raw.size());
+  return v;
+}
+
+// One parent run for all the tests; each test's branches go in its own directory.
+struct Branching : ::testing::Test {
+  static inline const fs::path root = fs::temp_directory_path() / ("jamdem-branch-" + std::to_string(::getpid()));
+  static inline const fs::path parent = root / "parent";
+  const Profile parent_profile = parse_profile(kParent, "<branch test>");
+  fs::path dir = root / ::testing::UnitTest::GetInstance()->current_test_info()->name();
+  static void SetUpTestSuite() { start_run(parse_profile(kParent, "<branch test>"), parent, false); }
+  static void TearDownTestSuite() { fs::remove_all(root); }
+  void SetUp() override { fs::create_directories(dir); }
+  // The older of the parent's two kept checkpoints, mid-compression.
+  State older_checkpoint() {
+    const std::vector<fs::path> kept = list_checkpoints(parent);
+    EXPECT_EQ(kept.size(), 2u);
+    return read_checkpoint(kept.back(), parent_profile.resolved);
+  }
+  std::string refusal(const std::string& spec, const Profile& child) {
+    try {
+      load_branch(parse_branch_point(spec), child);
+    } catch (const BranchError& e) {
+      return e.what();
+    }
+    return "(accepted)";
+  }
+};
+
+TEST_F(Branching, WithTheParentsProfileItIsTheParentsContinuationBitForBit) {
+  const State at = older_checkpoint();
+  ASSERT_EQ(at.phase, Phase::Compression);
+  ASSERT_GT(at.series.rows, 3);
+  Branch b = load_branch(parse_branch_point(parent.string() + ":step=" + std::to_string(at.step)), parent_profile);
+  EXPECT_TRUE(b.continues_clock);
+  start_branch(parent_profile, std::move(b), dir / "branch", false);
+
+  // The branch's rows are the parent's rows after the checkpoint.
+  const auto whole = read_datasets(parent / "series.h5"), branch = read_datasets(dir / "branch" / "series.h5");
+  const std::size_t parent_rows = doubles(whole.at("phi")).size();
+  const std::size_t skip = static_cast<std::size_t>(at.series.rows);
+  ASSERT_EQ(doubles(branch.at("phi")).size(), parent_rows - skip);
+  for (const auto& [name, raw] : whole) {
+    const std::size_t row_bytes = raw.size() / parent_rows;
+    const std::vector<char> tail(raw.begin() + static_cast<std::ptrdiff_t>(skip * row_bytes), raw.end());
+    EXPECT_EQ(tail, branch.at(name)) << name;
+  }
+  const State a = read_checkpoint(list_checkpoints(parent).front(), parent_profile.resolved);
+  const State c = read_checkpoint(list_checkpoints(dir / "branch").front(), parent_profile.resolved);
+  ASSERT_EQ(c.phase, Phase::Done);
+  EXPECT_EQ(a.step, c.step);
+  EXPECT_EQ(a.particles.sx, c.particles.sx);
+  EXPECT_EQ(a.particles.dsz, c.particles.dsz);
+}
+
+TEST_F(Branching, AtAnotherRateANewCompressionStartsAtTheBranchPointAndSaysWhereItCameFrom) {
+  const Profile onward = parse_profile(kParent, "<child>", {"protocol.rate=-1e-3", "protocol.phi_end=0.675"});
+  Branch b = load_branch(parse_branch_point(parent.string()), onward);  // the final state, phi 0.665
+  EXPECT_FALSE(b.continues_clock);
+  const std::int64_t step = b.step;
+  const double phi = b.phi;
+  EXPECT_NEAR(phi, 0.665, 1e-4);
+  start_branch(onward, std::move(b), dir / "faster", false);
+  const auto s = read_datasets(dir / "faster" / "series.h5");
+  const std::vector<double> p = doubles(s.at("phi")), t = doubles(s.at("time"));
+  ASSERT_GT(p.size(), 10u);
+  EXPECT_DOUBLE_EQ(p.front(), phi);  // the first row is the branch point itself
+  EXPECT_NEAR(p.back(), 0.675, 1e-5);  // the last row is a step before the end
+  // phi(t) = phi_b exp(-edot_v (t - t_b)) at the branch's rate
+  EXPECT_NEAR(p.back(), phi * std::exp(1e-3 * (t.back() - t.front())), 1e-12);
+  h5::Handle file(H5Fopen((dir / "faster" / "series.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  h5::Handle attr(H5Aopen(file, "branch_step", H5P_DEFAULT), H5Aclose);
+  std::int64_t recorded = -1;
+  H5Aread(attr, H5T_NATIVE_INT64, &recorded);
+  EXPECT_EQ(recorded, step);
+}
+
+TEST_F(Branching, BadBranchPointsAreRefusedNamingTheProblem) {
+  auto has = [](const std::string& message, const std::string& part) {
+    EXPECT_NE(message.find(part), std::string::npos) << message;
+  };
+  has(refusal((dir / "absent").string(), parent_profile), "no such run directory");
+  has(refusal(parent.string() + ":step=12", parent_profile), "keeps no intact checkpoint of step 12");
+  has(refusal(parent.string() + ":step=x", parent_profile), "not a step number");
+  has(refusal(parent.string(), parse_profile(kParent, "<c>", {"scene.particles=200"})),
+      "scene.particles 300 -> 200");
+  has(refusal(parent.string(), parse_profile(kParent, "<c>", {"contact.stiffness=2e5"})), "contact.stiffness");
+  has(refusal(parent.string(), parse_profile(kParent, "<c>", {"protocol.phi_end=0.64", "protocol.rate=-1e-3"})),
+      "cannot be reached from there");
+  {
+    RunDirectory busy(parent, RunDirectory::Mode::Resume);  // holds the lock, as a running resume does
+    has(refusal(parent.string(), parent_profile), "writing that run now");
+  }
+  // And the CLI: the same refusal as an error, and nothing written.
+  const Result r = jamdem("run --from " + parent.string() + " --set scene.particles=200 --out " + (dir / "b").string());
+  EXPECT_EQ(r.status, 2) << r.output;
+  has(r.output, "scene.particles 300 -> 200");
+  EXPECT_FALSE(fs::exists(dir / "b"));
+  const Result self = jamdem("run --from " + parent.string() + " --set protocol.phi_end=0.67 --overwrite --out " +
+                             parent.string());
+  EXPECT_EQ(self.status, 2) << self.output;
+  has(self.output, "is the parent run itself");
+  EXPECT_TRUE(fs::exists(parent / "series.h5"));
+}
+
+TEST_F(Branching, TheCommandLineInheritsTheParentsProfile) {
+  const Result r = jamdem("run --from " + parent.string() + " --set protocol.phi_end=0.667 --threads 1 --out " +
+                          (dir / "onward").string());
+  ASSERT_EQ(r.status, 0) << r.output;
+  const fs::path final_checkpoint = list_checkpoints(dir / "onward").front();
+  const State last = read_checkpoint(final_checkpoint, checkpoint_profile(final_checkpoint));
+  EXPECT_EQ(last.phase, Phase::Done);
+  EXPECT_NE(r.output.find("the parent's compression goes on"), std::string::npos) << r.output;
+}
+
+}  // namespace
+}  // namespace jamdem::test
