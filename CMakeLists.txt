@@ -79,7 +79,8 @@ set(JAMDEM_CORE_SOURCES
   src/campaign_pool.cpp
   src/campaign_slurm.cpp
   src/ensemble.cpp
-  src/branch.cpp)
+  src/branch.cpp
+  src/lammps_data.cpp)
 
 # The kernels, the core and the binary for one instruction set `arch` (a
 # -march value, or "x86-64", the compiler's default); `suffix` names the

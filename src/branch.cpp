@@ -56,9 +56,11 @@ std::string scene_differences(const Profile& parent, const Profile& child) {
   return out;
 }
 
-// The checkpoint `at` names, read and verified.
-Loaded load_point(const BranchPoint& at, const std::string& profile_text) {
+}  // namespace
+
+Loaded read_branch_point(const BranchPoint& at) {
   const std::string from = "--from " + at.run.string();
+  const std::string profile_text = parent_profile_text(at);
   const std::vector<fs::path> kept = list_checkpoints(at.run);
   if (kept.empty()) throw BranchError(from + ": it holds no checkpoint to branch from");
   std::string why;
@@ -83,8 +85,6 @@ Loaded load_point(const BranchPoint& at, const std::string& profile_text) {
                     "\nbranch from one of those, or from RUN alone for its newest");
 }
 
-}  // namespace
-
 Branch load_branch(const BranchPoint& at, const Profile& child) {
   const std::string from = "--from " + at.run.string();
   const std::string text = parent_profile_text(at);
@@ -95,7 +95,7 @@ Branch load_branch(const BranchPoint& at, const Profile& child) {
     throw BranchError(from + ": the branch's scene differs from the parent's (" + d +
                       "); a branch keeps the parent's particles, so only the rate, phi_end, time step, skin, "
                       "output, snapshot and event keys may change");
-  Loaded point = load_point(at, text);
+  Loaded point = read_branch_point(at);
   Branch b;
   b.parent = fs::absolute(at.run).lexically_normal();
   b.checkpoint = point.file;
@@ -117,7 +117,7 @@ Branch load_branch(const BranchPoint& at, const Profile& child) {
     throw BranchError(from + ": the branch point is at phi = " + format("%.6f", b.phi) + ", and protocol.phi_end = " +
                       format("%.6f", pr.phi_end) + " cannot be reached from there at a " +
                       (pr.rate < 0 ? "compressing" : "decompressing") + " rate; set phi_end beyond the branch point");
-  b.continues_clock = pr.rate == parent.protocol.rate && child.dt() == parent_dt;
+  b.continues_clock = pr.rate == parent.protocol.rate && st.strain_rate == pr.rate && child.dt() == parent_dt;
   if (b.continues_clock) {
     // The parent's compression goes on: the same phase start, a new end.
     st.phase_steps = steps_between(parent.protocol.phi_start, pr.phi_end, pr.rate, child.dt());

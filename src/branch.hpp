@@ -1,6 +1,7 @@
 #pragma once
 // Branching (`jamdem run --from RUN[:step=S]`): a new run that starts its
-// compression from another run's checkpoint, with positions, velocities and
+// compression from another run's checkpoint (or from a state `jamdem import`
+// made of a LAMMPS data file), with positions, velocities and
 // box as they were there, and its own profile's protocol from there on.
 //
 // The scene must be the parent's: every scene.* and contact.* key equal.
@@ -19,6 +20,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "src/checkpoint.hpp"
 #include "src/profile.hpp"
 #include "src/state.hpp"
 
@@ -38,6 +40,9 @@ BranchPoint parse_branch_point(const std::string& spec);
 
 // RUN/profile.toml, the profile a branch inherits when it names none.
 std::string parent_profile_text(const BranchPoint& at);
+
+// The checkpoint `at` names, read and verified (also what `jamdem export` writes out).
+Loaded read_branch_point(const BranchPoint& at);
 
 struct Branch {
   State state;  // ready for the driver: in the compression phase

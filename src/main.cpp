@@ -76,6 +76,17 @@ int main(int argc, char** argv) {
 
   CLI::App* keys = app.add_subcommand("keys", "print every profile key as a Markdown table");
 
+  std::string source, lammps_file;
+  CLI::App* exporter = app.add_subcommand("export", "write a run's state as a LAMMPS data file (atom_style sphere)");
+  exporter->add_option("run", source, "RUN (its newest checkpoint), RUN:step=S, or a checkpoint file")->required();
+  exporter->add_option("--lammps", lammps_file, "the data file to write")->required();
+
+  CLI::App* importer = app.add_subcommand("import", "a LAMMPS data file (atom_style sphere) as a state to run --from");
+  importer->add_option("data", lammps_file, "LAMMPS data file")->required();
+  importer->add_option("--out", out, "the run directory to create (then: jamdem run --from it)")->required();
+  importer->add_option("--profile", profile_path, "profile whose scene the atoms are (default: one made from the file)");
+  importer->add_option("--set", overrides, "override a profile key")->take_all();
+
   jamdem::CampaignCommands campaign(app);
 
   CLI11_PARSE(app, argc, argv);
@@ -87,6 +98,14 @@ int main(int argc, char** argv) {
     }
     if (*analyze) {
       for (const std::string& r : runs) std::cout << jamdem::analyze_run(r) << '\n';
+      return 0;
+    }
+    if (*exporter) {
+      jamdem::export_lammps(jamdem::parse_branch_point(source), lammps_file);
+      return 0;
+    }
+    if (*importer) {
+      jamdem::import_lammps(lammps_file, profile_path, overrides, out);
       return 0;
     }
     if (*status) {

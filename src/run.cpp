@@ -2,6 +2,9 @@
 
 #include <omp.h>
 
+#include <cmath>
+#include <iostream>
+
 #include "revision.hpp"
 #include "src/analysis.hpp"
 #include "src/build_isa.hpp"
@@ -9,6 +12,8 @@
 #include "src/driver.hpp"
 #include "src/format.hpp"
 #include "src/h5.hpp"
+#include "src/lammps_data.hpp"
+#include "src/phase_plan.hpp"
 #include "src/prepare.hpp"
 #include "src/run_directory.hpp"
 #include "src/series_writer.hpp"
@@ -118,6 +123,35 @@ RunResult start_branch(const Profile& profile, Branch from, const fs::path& out,
     r = driver.run();
   }
   return summarize(run, r);
+}
+
+void export_lammps(const BranchPoint& at, const fs::path& data) {
+  // A run directory, or a checkpoint file of its own (a bench state).
+  const Loaded point = fs::is_regular_file(at.run) && !at.step
+                           ? Loaded{read_checkpoint(at.run, checkpoint_profile(at.run)), at.run}
+                           : read_branch_point(at);
+  const Profile p = parse_profile(checkpoint_profile(point.file), point.file.string());
+  const double dt = phase_dt(p, point.state.phase);
+  write_lammps_data(data, point.state, point.state.box_length(dt), dt, p.scene.material.density,
+                    format("jamdem %s: %s, step %lld", kRevision, point.file.c_str(),
+                           static_cast<long long>(point.state.step)));
+  std::cerr << "wrote " << data.string() << " (" << point.state.particles.size() << " atoms, step "
+            << point.state.step << " of " << at.run.string() << ")\n";
+}
+
+void import_lammps(const fs::path& data, const std::string& profile_path, const std::vector<std::string>& overrides,
+                   const fs::path& out) {
+  const LammpsAtoms atoms = read_lammps_data(data);
+  const Profile profile = profile_path.empty()
+                              ? parse_profile(profile_for(atoms), data.string() + " (its N, density and diameters)", overrides)
+                              : load_profile(profile_path, overrides);
+  const State st = state_of(atoms, profile, data.string());
+  RunDirectory run(out, RunDirectory::Mode::Create);
+  run.write_profile(profile.resolved);
+  write_checkpoint(out, st, profile.resolved);
+  run.log(format("imported %zu atoms from %s: L = %.17g, phi = %.6f; start runs from it with `jamdem run --from %s`",
+                 st.particles.size(), data.c_str(), atoms.box_length,
+                 solid_volume(st.particles) / std::pow(atoms.box_length, 3), out.c_str()));
 }
 
 RunResult time_compression(const Profile& profile, State st, const fs::path& out, std::int64_t steps) {

@@ -19,6 +19,13 @@ RunResult start_branch(const Profile& profile, Branch from, const std::filesyste
                        const RunOptions& options = {});
 RunResult resume_run(const std::filesystem::path& out, const RunOptions& options = {});
 
+// RUN's state at `at` as a LAMMPS data file (src/lammps_data.hpp).
+void export_lammps(const BranchPoint& at, const std::filesystem::path& data);
+// A LAMMPS data file as a run directory holding one finished state, under
+// `profile_path` (empty: a profile made from the file) with `overrides`.
+void import_lammps(const std::filesystem::path& data, const std::string& profile_path,
+                   const std::vector<std::string>& overrides, const std::filesystem::path& out);
+
 // `steps` steps of compression at the profile's rate from a prepared state,
 // with output and checkpoints as in a campaign, into `out` (for benchmarks).
 RunResult time_compression(const Profile& profile, State st, const std::filesystem::path& out,
