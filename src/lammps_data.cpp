@@ -69,6 +69,20 @@ double number_of(const std::string& text, const std::string& where) {
   throw LammpsDataError(where + ": '" + text + "' is not a number");
 }
 
+// A whole number in [lo, hi] (ids, counts, image flags), refused before
+// any cast could overflow.
+long long integer_of(const std::string& text, const std::string& where, double lo, double hi) {
+  const double v = number_of(text, where);
+  if (v != std::floor(v) || v < lo || v > hi)
+    throw LammpsDataError(where + ": '" + text + "' is not a whole number in [" + format("%.0f", lo) + ", " +
+                          format("%.0f", hi) + "]");
+  return static_cast<long long>(v);
+}
+
+constexpr double kMostAtoms = 33554432;  // 2^25, jamdem's limit (scene.particles)
+constexpr double kLargestId = 9007199254740992;  // 2^53: every id exact in a double
+constexpr double kLargestImage = 1 << 29;  // plus as many wraps: an int32 still
+
 bool is_section_header(const std::vector<std::string>& w) {
   return !w.empty() && std::isalpha(static_cast<unsigned char>(w[0][0]));
 }
@@ -92,7 +106,7 @@ LammpsAtoms read_lammps_data(const fs::path& file) {
     if (is_section_header(w)) break;
     const std::string key = w.size() >= 2 ? w[w.size() - 2] + " " + w.back() : w.back();
     if (w.size() == 2 && w[1] == "atoms") {
-      atoms = static_cast<long long>(number_of(w[0], where(k)));
+      atoms = integer_of(w[0], where(k), 1, kMostAtoms);
     } else if (w.size() == 4 && (key == "xlo xhi" || key == "ylo yhi" || key == "zlo zhi")) {
       const int a = key[0] - 'x';
       lo[a] = number_of(w[0], where(k));
@@ -115,12 +129,7 @@ LammpsAtoms read_lammps_data(const fs::path& file) {
       throw LammpsDataError(file.string() + ": the box is not cubic (" + format("%.17g", L) + " by " +
                             format("%.17g", hi[a] - lo[a]) + "); jamdem's box is cubic");
 
-  LammpsAtoms out;
-  out.box_length = L;
-  const std::size_t n = static_cast<std::size_t>(atoms);
-  out.diameter.assign(n, 0);
-  out.density.assign(n, 0);
-  for (int a = 0; a < 3; ++a) out.position[a].assign(n, 0), out.image[a].assign(n, 0), out.velocity[a].assign(n, 0);
+  if (!(L > 0)) throw LammpsDataError(file.string() + ": the box has no positive side (xhi <= xlo)");
   std::map<long long, std::size_t> row_of_id;  // LAMMPS id -> its line in the Atoms section
   std::vector<std::array<double, 10>> atom_rows;
   std::map<long long, std::array<double, 3>> velocity_of_id;
@@ -146,7 +155,8 @@ LammpsAtoms read_lammps_data(const fs::path& file) {
                                 "(id type diameter density x y z [ix iy iz]), this line " + std::to_string(w.size()));
         std::array<double, 10> r{};
         for (std::size_t c = 0; c < w.size(); ++c) r[c] = number_of(w[c], where(j));
-        const long long id = static_cast<long long>(r[0]);
+        const long long id = integer_of(w[0], where(j), 1, kLargestId);
+        for (std::size_t c = 7; c < w.size(); ++c) (void)integer_of(w[c], where(j), -kLargestImage, kLargestImage);
         if (!row_of_id.emplace(id, atom_rows.size()).second)
           throw LammpsDataError(where(j) + ": atom id " + std::to_string(id) + " appears twice");
         atom_rows.push_back(r);
@@ -157,15 +167,21 @@ LammpsAtoms read_lammps_data(const fs::path& file) {
         if (w.empty()) continue;
         if (w.size() != 4 && w.size() != 7)
           throw LammpsDataError(where(j) + ": a velocity line of atom_style sphere is id vx vy vz [wx wy wz]");
-        velocity_of_id[static_cast<long long>(number_of(w[0], where(j)))] = {
+        velocity_of_id[integer_of(w[0], where(j), 1, kLargestId)] = {
             number_of(w[1], where(j)), number_of(w[2], where(j)), number_of(w[3], where(j))};
       }
     }  // other sections (Pair Coeffs, ...) say nothing jamdem keeps
   }
   if (!have_atoms) throw LammpsDataError(file.string() + ": no Atoms section");
+  const std::size_t n = static_cast<std::size_t>(atoms);
   if (atom_rows.size() != n)
     throw LammpsDataError(file.string() + ": the header says " + std::to_string(n) + " atoms, the Atoms section holds " +
                           std::to_string(atom_rows.size()));
+  LammpsAtoms out;
+  out.box_length = L;
+  out.diameter.assign(n, 0);
+  out.density.assign(n, 0);
+  for (int a = 0; a < 3; ++a) out.position[a].assign(n, 0), out.image[a].assign(n, 0), out.velocity[a].assign(n, 0);
   std::size_t i = 0;
   for (const auto& [id, row] : row_of_id) {  // ascending LAMMPS id: jamdem ids 0 .. N-1
     const std::array<double, 10>& r = atom_rows[row];
@@ -176,6 +192,9 @@ LammpsAtoms read_lammps_data(const fs::path& file) {
     for (int a = 0; a < 3; ++a) {
       const double s = (r[4 + a] - lo[a]) / L;
       const double wraps = std::floor(s);
+      if (!(std::abs(wraps) < kLargestImage))
+        throw LammpsDataError(file.string() + ": atom " + std::to_string(id) + " lies " + format("%.3g", wraps) +
+                              " box lengths outside the box");
       out.position[a][i] = L * (s - wraps);
       out.image[a][i] = static_cast<std::int32_t>(r[7 + a] + wraps);
     }

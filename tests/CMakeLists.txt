@@ -25,7 +25,8 @@ add_executable(jamdem_tests
   test_checkpoint_format.cpp
   test_prepare_dt.cpp
   test_branch.cpp
-  test_lammps_data.cpp)
+  test_lammps_data.cpp
+  test_fuzz_inputs.cpp)
 target_link_libraries(jamdem_tests PRIVATE jamdem_core GTest::gtest_main)
 target_compile_definitions(jamdem_tests PRIVATE JAMDEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                                                 JAMDEM_BINARY="$<TARGET_FILE:jamdem>")
