@@ -34,6 +34,13 @@ Collision collision(const Material& m, double d1, double d2);
 // dt <= 2 / (sqrt(12) omega_pair) = (2 / (pi sqrt(12))) t_c = 0.184 t_c.
 inline constexpr double kStableDtOverTc = 2.0 / (std::numbers::pi * 3.4641016151377544);
 
+// Largest dt / t_c at which the speed-accuracy ensembles found every
+// observable of the paper within its statistical noise (bench/speed-
+// accuracy-ensemble; docs/results.md, "The time step"). Beyond it, up to
+// the stability limit, a run is allowed with a warning in its log and in
+// its series attribute dt_accuracy.
+inline constexpr double kAccurateDtOverTc = 0.175;
+
 // Time unit of a profile, t_u = sqrt(rho <d>^3 / k_n); rate labels are
 // dimensionless rates edot t_u (the paper's simulation values have t_u = 0.4).
 double time_unit(const Material& m, double mean_diameter);

@@ -41,7 +41,8 @@ const Key kKeys[] = {
     {"protocol.phi_end", Kind::Real, "0.70", "volume fraction where it ends"},
     {"protocol.rate", Kind::Rate, "\"S\"",
      "label S, XS, XXS, XXXS, XXXXS (compression), or edot_v as a number (negative compresses)"},
-    {"numerics.dt_over_tc", Kind::Real, "0.02", "time step as a fraction of t_c of the two smallest spheres"},
+    {"numerics.dt_over_tc", Kind::Real, "0.1",
+     "time step as a fraction of t_c of the two smallest spheres (the speed-accuracy ensembles' choice; the paper's is 0.02)"},
     {"numerics.prepare_dt_over_tc", Kind::Real, "",
      "time step of the preparation (mix, fast compression, relax) as a fraction of t_c (default: dt_over_tc)"},
     {"numerics.skin", Kind::Real, "0.1", "neighbour-list skin, in units of <d>"},
@@ -307,7 +308,7 @@ Profile parse_profile(const std::string& text, const std::string& source,
   check.require(nu.dt_over_tc <= kStableDtOverTc || nu.force_dt, "numerics.dt_over_tc",
                 "= " + std::to_string(nu.dt_over_tc) + " is beyond the stability limit " +
                     std::to_string(kStableDtOverTc) +
-                    " of the Verlet integrator in a packing; use a smaller value (0.02 is the "
+                    " of the Verlet integrator in a packing; use a smaller value (0.1 is the "
                     "default) or set numerics.force_dt = true to run anyway");
   if (t.at_path("numerics.prepare_dt_over_tc")) {
     nu.prepare_dt_over_tc = number(t, "numerics.prepare_dt_over_tc");

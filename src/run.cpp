@@ -24,6 +24,17 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// What the speed-accuracy chart says of the profile's dt.
+std::string dt_accuracy(const Profile& p) {
+  const double dt = p.numerics.dt_over_tc;
+  if (dt <= kAccurateDtOverTc * (1 + 1e-12))
+    return format("dt = t_c/%.4g is within the time steps the speed-accuracy ensembles found accurate "
+                  "(up to t_c/%.4g)", 1 / dt, 1 / kAccurateDtOverTc);
+  return format("warning: dt = t_c/%.4g is beyond t_c/%.4g, the largest time step at which the speed-accuracy "
+                "ensembles (bench/speed-accuracy-ensemble, docs/results.md) found every observable within its noise; "
+                "its results may be biased", 1 / dt, 1 / kAccurateDtOverTc);
+}
+
 SeriesAttributes attributes(const Profile& p, const State& st) {
   const Scene& s = p.scene;
   const Collision small = collision(s.material, s.d_min(), s.d_min());
@@ -46,6 +57,7 @@ SeriesAttributes attributes(const Profile& p, const State& st) {
              {"isa", build_isa()},
              {"profile", p.resolved},
              {"rate_label", p.protocol.rate_label},
+             {"dt_accuracy", dt_accuracy(p)},
              {"distribution", s.distribution}};
   return a;
 }
@@ -57,6 +69,7 @@ void log_start(RunDirectory& run, const Profile& profile, const State& st, const
                  kRevision, build_isa(), what, static_cast<long long>(profile.scene.particles), third_moment(st.particles),
                  small.contact_time, small.restitution, profile.dt(), 1 / profile.numerics.dt_over_tc,
                  profile.protocol.rate, omp_get_max_threads()));
+  if (profile.numerics.dt_over_tc > kAccurateDtOverTc * (1 + 1e-12)) run.log(dt_accuracy(profile));
   if (profile.numerics.prepare_dt_over_tc != profile.numerics.dt_over_tc)
     run.log(format("the preparation runs at dt = %.6g (t_c/%.4g)", profile.prepare_dt(),
                    1 / profile.numerics.prepare_dt_over_tc));

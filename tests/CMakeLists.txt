@@ -23,7 +23,7 @@ add_executable(jamdem_tests
   test_campaign.cpp
   test_portable.cpp
   test_checkpoint_format.cpp
-  test_prepare_dt.cpp
+  test_time_step.cpp
   test_branch.cpp
   test_lammps_data.cpp
   test_fuzz_inputs.cpp)

@@ -19,6 +19,8 @@ density = 1.0
 stiffness = 1.0
 viscosity = 0.025
 background_viscosity = 0.0
+[numerics]
+dt_over_tc = 0.02  # the paper's: the tests of the integrator are sized for it
 )";
   return parse_profile(text, "<test>", overrides);
 }

@@ -13,7 +13,7 @@
 namespace jamdem::test {
 
 // The reduced-unit material of SPEC section 3: <d> = 1, rho = 1, k_n = 1,
-// gamma_n = 0.025, no background damping; `overrides` as for --set.
+// gamma_n = 0.025, no background damping, dt = t_c/50; `overrides` as for --set.
 Profile reduced_profile(const std::vector<std::string>& overrides = {});
 
 // A state of the given diameters and reduced positions, at rest, box side L.

@@ -76,7 +76,7 @@ TEST(Analysis, ShortRealRun) {
   const fs::path out = fs::temp_directory_path() / ("jamdem-analysis-" + std::to_string(::getpid()));
   start_run(parse_profile("[scene]\nparticles = 400\n[protocol]\nmix_time = 20.0\nprepare_rate = -1e-2\n"
                              "relax_time = 20.0\nphi_start = 0.62\nphi_end = 0.70\nrate = -1e-3\n"
-                             "[output]\nevery_phi = 2e-4\nprogress_every_s = 1000.0\n",
+                             "[numerics]\ndt_over_tc = 0.02\n[output]\nevery_phi = 2e-4\nprogress_every_s = 1000.0\n",
                              "<analysis test>"),
                out, false);
   ASSERT_TRUE(fs::exists(out / "summary.toml"));  // a finished campaign writes its summary

@@ -43,12 +43,14 @@ TEST(BlowUp, AnOverlapIsCaughtInThePreparationThatHasNoOutputRows) {
   // (a = gamma_b dt / 2m = 50 for the mean sphere): it outlasts the mix's
   // first overlap check (5000 steps in), not the preparation (the first row
   // is 21651 steps in).
-  const Profile base = parse_profile("", "<blow-up test>");
+  // At the paper's dt = t_c/50, for which the step counts below are written.
+  const Profile base = parse_profile("[numerics]\ndt_over_tc = 0.02\n", "<blow-up test>");
   const double gamma_b = 100 * sphere_mass(base.scene.material.density, base.scene.mean_diameter) / base.dt();
   const Profile profile = parse_profile(
       "[scene]\nparticles = 100\nseed = 3\n[contact]\nbackground_viscosity = " + std::to_string(gamma_b) +
           "\n[protocol]\nmix_time = 250.0\nprepare_rate = -1e-2\nrelax_time = 10.0\nphi_start = 0.55\n"
-          "phi_end = 0.56\nrate = -1e-3\n[output]\nevery_phi = 1e-3\nprogress_every_s = 1000.0\n",
+          "phi_end = 0.56\nrate = -1e-3\n[numerics]\ndt_over_tc = 0.02\n[output]\nevery_phi = 1e-3\n"
+          "progress_every_s = 1000.0\n",
       "<blow-up test>");
   // A run directory at the start of the mix, as `jamdem run` leaves it.
   State st = prepare(profile);

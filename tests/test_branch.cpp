@@ -101,13 +101,15 @@ TEST_F(Branching, AtAnotherRateANewCompressionStartsAtTheBranchPointAndSaysWhere
   EXPECT_FALSE(b.continues_clock);
   const std::int64_t step = b.step;
   const double phi = b.phi;
-  EXPECT_NEAR(phi, 0.665, 1e-4);
+  // The parent ends within a step of its fast compression past phi_end
+  // (where the fast compression overshot phi_start, the rest follows).
+  EXPECT_NEAR(phi, 0.665, 1e-2 * onward.dt() * 0.665);
   start_branch(onward, std::move(b), dir / "faster", false);
   const auto s = read_datasets(dir / "faster" / "series.h5");
   const std::vector<double> p = doubles(s.at("phi")), t = doubles(s.at("time"));
   ASSERT_GT(p.size(), 10u);
   EXPECT_DOUBLE_EQ(p.front(), phi);  // the first row is the branch point itself
-  EXPECT_NEAR(p.back(), 0.675, 1e-5);  // the last row is a step before the end
+  EXPECT_NEAR(p.back(), 0.675, 2e-3 * onward.dt() * 0.675);  // the last row is a step before the end
   // phi(t) = phi_b exp(-edot_v (t - t_b)) at the branch's rate
   EXPECT_NEAR(p.back(), phi * std::exp(1e-3 * (t.back() - t.front())), 1e-12);
   h5::Handle file(H5Fopen((dir / "faster" / "series.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);

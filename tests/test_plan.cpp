@@ -153,7 +153,8 @@ TEST_F(Plans, AKeyAddedToJamdemSinceTheCampaignBeganChangesNoRun) {
     }
     return std::string("(accepted)");
   }();
-  EXPECT_NE(changed.find("numerics.prepare_dt_over_tc 0.02 -> 0.01"), std::string::npos) << changed;
+  EXPECT_NE(changed.find("seed-1: numerics.prepare_dt_over_tc 0.1"), std::string::npos) << changed;
+  EXPECT_NE(changed.find("-> 0.01"), std::string::npos) << changed;
 }
 
 TEST_F(Plans, ADirectoryHoldingOtherFilesIsRefused) {

@@ -18,12 +18,16 @@ std::string error_of(const std::string& text, const std::vector<std::string>& ov
   return "(no error)";
 }
 
-TEST(Profile, DefaultsAreThePapersValues) {
+// The paper's values, except the time step: t_c/10, where the paper's
+// t_c/50 changed no observable beyond its noise (docs/results.md).
+TEST(Profile, DefaultsAreThePapersValuesAndTheEnsemblesTimeStep) {
   const Profile p = parse_profile("", "p.toml");
   EXPECT_EQ(p.scene.particles, 1000);
   EXPECT_DOUBLE_EQ(p.scene.d_min(), 4.0 / 3);
   EXPECT_DOUBLE_EQ(p.scene.d_max(), 8.0 / 3);
-  EXPECT_NEAR(p.dt(), 0.00701, 1e-5);  // SPEC section 4
+  EXPECT_NEAR(p.dt(), 0.0350344, 1e-6);  // t_c/10 (SPEC section 4: the paper's t_c/50 = 0.00701)
+  EXPECT_EQ(p.numerics.dt_over_tc, 0.1);
+  EXPECT_EQ(p.numerics.prepare_dt_over_tc, 0.1);
   EXPECT_DOUBLE_EQ(p.protocol.rate, -1.05e-4);  // t_u = 0.4: label S is the paper's number
   EXPECT_NEAR(p.protocol.prepare_rate, -1e-3, 1e-15);
   EXPECT_NE(p.resolved.find("particles = 1000"), std::string::npos);

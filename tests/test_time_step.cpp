@@ -1,14 +1,22 @@
-// numerics.prepare_dt_over_tc: the preparation runs at its own time step, so
-// that runs which differ only in the compression's dt start it from the
-// same state (the speed-accuracy ensembles compare just the compression),
-// and the change of dt at the phase boundary survives a resume bit for bit.
+// The time step. numerics.prepare_dt_over_tc: the preparation runs at its
+// own dt, so that runs which differ only in the compression's dt start it
+// from the same state (the speed-accuracy ensembles compare just the
+// compression), and the change of dt at the phase boundary survives a
+// resume bit for bit. And a dt beyond what the speed-accuracy ensembles
+// found accurate runs with a warning, in the log and the attributes.
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cmath>
 #include <cstring>
 
+#include <hdf5.h>
+
+#include <fstream>
+
 #include "src/checkpoint.hpp"
+#include "src/h5.hpp"
+#include "src/material.hpp"
 #include "src/phase_plan.hpp"
 #include "src/run.hpp"
 #include "tests/support.hpp"
@@ -129,6 +137,27 @@ TEST_F(PrepareDt, AResumeAtThePhaseBoundaryIsBitwiseTheRunThatNeverStopped) {
     ASSERT_EQ(a.particles.sx[i], b.particles.sx[i]) << "particle " << i;
     ASSERT_EQ(a.particles.dsx[i], b.particles.dsx[i]) << "particle " << i;
   }
+}
+
+std::string dt_accuracy_of(const fs::path& run) {
+  h5::Handle file(H5Fopen((run / "series.h5").c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  h5::Handle attr(H5Aopen(file, "dt_accuracy", H5P_DEFAULT), H5Aclose);
+  h5::Handle type(H5Aget_type(attr), H5Tclose);
+  std::string text(H5Tget_size(type), '\0');
+  H5Aread(attr, type, text.data());
+  return text;
+}
+
+TEST_F(PrepareDt, ADtBeyondTheAccurateRangeRunsWithAWarning) {
+  start_run(profile_with(kAccurateDtOverTc), dir / "accurate", false);
+  EXPECT_EQ(dt_accuracy_of(dir / "accurate").find("warning"), std::string::npos) << dt_accuracy_of(dir / "accurate");
+  const double beyond = 0.5 * (kAccurateDtOverTc + kStableDtOverTc);
+  start_run(profile_with(beyond), dir / "beyond", false);
+  const std::string said = dt_accuracy_of(dir / "beyond");
+  EXPECT_EQ(said.rfind("warning: dt = t_c/", 0), 0u) << said;
+  std::ifstream log(dir / "beyond" / "log.txt");
+  const std::string text(std::istreambuf_iterator<char>(log), {});
+  EXPECT_NE(text.find(said.substr(0, said.find('\0'))), std::string::npos) << text;
 }
 
 TEST(PrepareDtProfile, DefaultsToTheCompressionsDtAndIsCheckedLikeIt) {
