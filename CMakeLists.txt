@@ -8,7 +8,7 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 
-option(JAMDEM_NATIVE "Compile for this machine's vector instructions (-march=native)" ON)
+option(JAMDEM_NATIVE "Build for this machine's CPU only (-march=native everywhere), without run-time dispatch" OFF)
 option(JAMDEM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(JAMDEM_BUILD_BENCH "Build the Google Benchmark kernels" ON)
 
@@ -25,13 +25,16 @@ find_package(CLI11 REQUIRED)
 # -ffp-contract=off: a vector loop and its scalar remainder must round alike. No -ffast-math: it would let the compiler reorder
 # sums, and results must not depend on how the compiler felt that day.
 add_compile_options(-Wall -Wextra -fno-math-errno -fno-trapping-math -ffp-contract=off)
-# -march goes on the engine's own targets (jamdem_build below), so that the
-# portable twin can be built from the same sources beside the native build.
-option(JAMDEM_PORTABLE_TWIN "With JAMDEM_NATIVE, also build jamdem-portable, for clusters" ON)
-# The twin's instruction set: AVX2 and FMA (Intel Haswell, AMD Zen and every
-# x86 cluster node since), which keeps the kernels vectorised; x86-64 runs on
-# anything, at a fifth of the speed.
-set(JAMDEM_PORTABLE_ARCH "x86-64-v3" CACHE STRING "-march of jamdem-portable")
+# The default build is one binary for every x86-64 CPU: the engine is
+# compiled for baseline x86-64, and its hot kernels once per ISA path
+# (jamdem_isa_kernels below), chosen at run time (kernels/dispatch.hpp).
+# JAMDEM_NATIVE builds it all for this machine's CPU, with one path.
+if(JAMDEM_NATIVE)
+  add_compile_options(-march=native)
+  add_compile_definitions(JAMDEM_ARCH="native" JAMDEM_NATIVE_BUILD)
+else()
+  add_compile_definitions(JAMDEM_ARCH="x86-64")
+endif()
 
 # The engine's revision goes into every output file's attributes.
 execute_process(COMMAND git describe --always --dirty --abbrev=12
@@ -43,12 +46,17 @@ if(NOT JAMDEM_REVISION)
 endif()
 configure_file(src/revision.hpp.in ${CMAKE_BINARY_DIR}/generated/revision.hpp @ONLY)
 
+# The kernels compiled once per ISA path; the rest of kernels/ once.
+set(JAMDEM_ISA_SOURCES
+  kernels/contact_forces.cpp
+  kernels/integrate.cpp
+  kernels/kernel_table.cpp)
 set(JAMDEM_KERNEL_SOURCES
   kernels/cells.cpp
   kernels/neighbours.cpp
-  kernels/contact_forces.cpp
-  kernels/integrate.cpp
-  kernels/packed_particles.cpp)
+  kernels/packed_particles.cpp
+  kernels/contact_measurements.cpp
+  kernels/dispatch.cpp)
 set(JAMDEM_CORE_SOURCES
   src/material.cpp
   src/profile.cpp
@@ -80,37 +88,40 @@ set(JAMDEM_CORE_SOURCES
   src/campaign_slurm.cpp
   src/ensemble.cpp)
 
-# The kernels, the core and the binary for one instruction set `arch` (a
-# -march value, or "x86-64", the compiler's default); `suffix` names the
-# targets ("" for the default build, "-portable" for the twin).
-function(jamdem_build suffix arch)
-  add_library(jamdem_kernels${suffix} STATIC ${JAMDEM_KERNEL_SOURCES})
-  target_include_directories(jamdem_kernels${suffix} PUBLIC ${CMAKE_SOURCE_DIR})
-  target_link_libraries(jamdem_kernels${suffix} PUBLIC OpenMP::OpenMP_CXX)
-  if(NOT arch STREQUAL "x86-64")
-    target_compile_options(jamdem_kernels${suffix} PUBLIC -march=${arch})
-  endif()
-  target_compile_definitions(jamdem_kernels${suffix} PUBLIC JAMDEM_ARCH="${arch}")
+add_library(jamdem_kernels STATIC ${JAMDEM_KERNEL_SOURCES})
+target_include_directories(jamdem_kernels PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(jamdem_kernels PUBLIC OpenMP::OpenMP_CXX)
 
-  add_library(jamdem_core${suffix} STATIC ${JAMDEM_CORE_SOURCES})
-  target_include_directories(jamdem_core${suffix} PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated
-                                                         ${HDF5_INCLUDE_DIRS})
-  target_link_libraries(jamdem_core${suffix} PUBLIC jamdem_kernels${suffix} Eigen3::Eigen tomlplusplus::tomlplusplus
-                                                    ${HDF5_C_LIBRARIES})
-
-  add_executable(jamdem${suffix} src/main.cpp src/campaign_cli.cpp src/cpu_needs.cpp src/cpu_check.cpp)
-  target_link_libraries(jamdem${suffix} PRIVATE jamdem_core${suffix} CLI11::CLI11)
-  target_compile_definitions(jamdem${suffix} PRIVATE JAMDEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+# One ISA path's kernels, compiled with the given options into the namespace
+# jamdem::isa_NAME (kernels/isa_kernels.hpp), and linked into jamdem_kernels.
+function(jamdem_isa_kernels name)
+  add_library(jamdem_isa_${name} OBJECT ${JAMDEM_ISA_SOURCES})
+  target_include_directories(jamdem_isa_${name} PRIVATE ${CMAKE_SOURCE_DIR})
+  target_link_libraries(jamdem_isa_${name} PRIVATE OpenMP::OpenMP_CXX)
+  target_compile_options(jamdem_isa_${name} PRIVATE ${ARGN})
+  target_compile_definitions(jamdem_isa_${name} PRIVATE JAMDEM_ISA_NS=isa_${name})
+  target_sources(jamdem_kernels PRIVATE $<TARGET_OBJECTS:jamdem_isa_${name}>)
+  set_property(GLOBAL APPEND PROPERTY JAMDEM_ISA_PATHS ${name})  # for tests/CMakeLists.txt
 endfunction()
 
 if(JAMDEM_NATIVE)
-  jamdem_build("" "native")
-  if(JAMDEM_PORTABLE_TWIN)
-    jamdem_build("-portable" "${JAMDEM_PORTABLE_ARCH}")
-  endif()
+  jamdem_isa_kernels(native)  # -march=native, as everything
 else()
-  jamdem_build("" "x86-64")
+  # Generic tuning. GCC 12 already takes 512-bit vectors for x86-64-v4
+  # (-mprefer-vector-width=512 changed no instruction of these objects),
+  # and the force kernel is explicit AVX-512 either way.
+  jamdem_isa_kernels(avx512 -march=x86-64-v4)
+  jamdem_isa_kernels(avx2 -march=x86-64-v3)
+  jamdem_isa_kernels(x86_64)
 endif()
+
+add_library(jamdem_core STATIC ${JAMDEM_CORE_SOURCES})
+target_include_directories(jamdem_core PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated ${HDF5_INCLUDE_DIRS})
+target_link_libraries(jamdem_core PUBLIC jamdem_kernels Eigen3::Eigen tomlplusplus::tomlplusplus ${HDF5_C_LIBRARIES})
+
+add_executable(jamdem src/main.cpp src/campaign_cli.cpp src/cpu_needs.cpp src/cpu_check.cpp)
+target_link_libraries(jamdem PRIVATE jamdem_core CLI11::CLI11)
+target_compile_definitions(jamdem PRIVATE JAMDEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 
 if(JAMDEM_BUILD_TESTS)
   enable_testing()
@@ -121,7 +132,7 @@ if(JAMDEM_BUILD_BENCH)
 endif()
 
 # The CPU check must run on any x86-64 CPU: it comes last on the command line,
-# so this -march wins over the target's.
+# so this -march wins over JAMDEM_NATIVE's.
 set_source_files_properties(src/cpu_check.cpp PROPERTIES COMPILE_OPTIONS -march=x86-64)
 # GCC 12's own AVX-512 header warns (falsely) through Eigen's vectorised code.
 set_source_files_properties(src/observables.cpp src/analysis.cpp PROPERTIES COMPILE_OPTIONS -Wno-maybe-uninitialized)

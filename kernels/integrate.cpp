@@ -1,10 +1,15 @@
+// Compiled once per ISA path (CMakeLists.txt, jamdem_isa_kernels), into the
+// namespace JAMDEM_ISA_NS names; kernels/dispatch.cpp calls the one the CPU
+// runs best.
 #include "kernels/integrate.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
-namespace jamdem {
+#include "kernels/isa_kernels.hpp"
+
+namespace jamdem::JAMDEM_ISA_NS {
 
 namespace {
 
@@ -111,4 +116,4 @@ double integrate(Particles& p, const NeighbourList& list, PackedParticles& packe
                   : step<false>(p, list, packed, buffer, L, dt, background_viscosity, nullptr);
 }
 
-}  // namespace jamdem
+}  // namespace jamdem::JAMDEM_ISA_NS

@@ -8,6 +8,7 @@
 #include <functional>
 #include <iostream>
 
+#include "kernels/dispatch.hpp"
 #include "src/checkpoint.hpp"
 #include "src/run.hpp"
 
@@ -81,6 +82,7 @@ double run_bench(const Profile& profile, const BenchOptions& o) {
   const double xxxs_steps = std::log(0.70 / 0.60) / (-rate_from_label("XXXS", tu) * profile.dt());
   std::printf("N = %.0f, phi = %.3f, %d threads, %lld steps x %d\n", N, o.phi, threads,
               static_cast<long long>(o.steps), o.repeat);
+  std::printf("kernels: %s\n", isa_in_use().c_str());
   std::printf("neighbour-list entries per particle: %.2f, rebuilds per 1000 steps: %.2f\n",
               res.list_entries_per_particle, 1000.0 * static_cast<double>(res.rebuilds) / static_cast<double>(o.steps));
   std::printf("particle-steps/s: %.4g\n", median);

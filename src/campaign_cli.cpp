@@ -42,7 +42,7 @@ CampaignCommands::CampaignCommands(CLI::App& app) {
   slurm_->add_option("--signal-margin", slurm_options_.margin_s,
                      "seconds before the limit at which a task checkpoints and requeues")
       ->check(CLI::PositiveNumber);
-  slurm_->add_option("--binary", slurm_options_.binary, "the jamdem the nodes run (default: jamdem-portable beside this one)");
+  slurm_->add_option("--binary", slurm_options_.binary, "the jamdem the nodes run (default: this one)");
   slurm_->add_flag("--submit", slurm_options_.submit, "submit the array with sbatch");
   slurm_->add_flag("--add", add_, "add the plan's new runs to an existing campaign");
 

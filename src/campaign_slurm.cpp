@@ -74,13 +74,15 @@ std::string write_slurm_array(const Campaign& c, const SlurmOptions& o) {
   // periodically), so the margin leaves room for both.
   const long margin = o.margin_s > 0 ? o.margin_s : std::min(std::clamp(limit / 10, 60L, 600L), limit / 2);
   const fs::path self = fs::read_symlink("/proc/self/exe");
-  fs::path binary = o.binary.empty() ? self.parent_path() / "jamdem-portable" : fs::path(o.binary);
+  // This binary by default: it runs on any x86-64 node, on the best ISA path
+  // each node has (kernels/dispatch.hpp), unless built with JAMDEM_NATIVE.
+  const fs::path binary = o.binary.empty() ? self : fs::path(o.binary);
   std::string warning;
-  if (o.binary.empty() && !fs::exists(binary)) {
-    binary = self;
-    warning = "note: no jamdem-portable beside " + self.string() + ": the array runs this binary, which may be built "
-              "for this machine's CPU only (-march=native); build with the portable twin for mixed nodes\n";
-  }
+#if defined(JAMDEM_NATIVE_BUILD)
+  if (o.binary.empty())
+    warning = "note: the array runs this binary, a JAMDEM_NATIVE build for this machine's CPU only (-march=native); "
+              "a node without its instructions refuses to run it. For mixed nodes, build without JAMDEM_NATIVE\n";
+#endif
   const fs::path dir = fs::absolute(c.dir).lexically_normal();
   std::error_code ec;
   fs::create_directories(dir / "slurm", ec);

@@ -14,7 +14,7 @@ namespace jamdem {
 struct SlurmOptions {
   std::string time;  // --time of one array task: [D-]HH:MM:SS
   std::string partition, account;
-  std::string binary;  // the jamdem the nodes run; default: jamdem-portable beside this one
+  std::string binary;  // the jamdem the nodes run; default: this one
   int margin_s = 0;    // seconds before the limit to checkpoint; 0: derived from the time
   bool submit = false;
 };

@@ -8,7 +8,7 @@
 #include <iostream>
 
 #include "src/analysis.hpp"
-#include "src/build_isa.hpp"
+#include "kernels/dispatch.hpp"
 #include "src/checkpoint.hpp"
 #include "src/run.hpp"
 #include "src/run_directory.hpp"
@@ -53,7 +53,7 @@ int run_task(const Campaign& c, const CampaignRun& r) {
   t.pid = ::getpid();
   t.started = unix_now();
   t.ended = 0;
-  t.isa = build_isa();
+  t.isa = isa_in_use();
   if (const char* restarts = std::getenv("SLURM_RESTART_COUNT")) t.requeues = std::atoll(restarts);
   if (const char* job = std::getenv("SLURM_ARRAY_JOB_ID"))
     t.slurm_job = std::string(job) + "_" + (std::getenv("SLURM_ARRAY_TASK_ID") ? std::getenv("SLURM_ARRAY_TASK_ID") : "?");

@@ -1,6 +1,12 @@
 // Compiled for baseline x86-64 whatever the engine's -march (CMakeLists.txt),
-// so that it can run on any CPU and say what is missing.
+// so that it can run on any CPU and say what is missing. The default build's
+// engine is baseline x86-64 (its kernels dispatched: kernels/dispatch.hpp),
+// so only a JAMDEM_NATIVE build can lack instructions here; then the ISA
+// path is chosen, before main, so that a JAMDEM_ISA this CPU cannot run is
+// refused before anything is run or written.
 #include "src/cpu_check.hpp"
+
+#include "kernels/dispatch.hpp"
 
 #include <unistd.h>
 
@@ -39,15 +45,17 @@ __attribute__((constructor(101))) void refuse_a_cpu_without_the_compiled_instruc
       std::strncat(missing, " ", sizeof missing - std::strlen(missing) - 1);
       std::strncat(missing, n.name, sizeof missing - std::strlen(missing) - 1);
     }
-  if (!missing[0]) return;
+  if (!missing[0]) {
+    (void)active_isa();
+    return;
+  }
   char message[1024] = "jamdem: error: this binary was built with -march=";
   std::strncat(message, kCompiledArch, sizeof message - std::strlen(message) - 1);
   std::strncat(message, " and needs instructions this CPU lacks:", sizeof message - std::strlen(message) - 1);
   std::strncat(message, missing, sizeof message - std::strlen(message) - 1);
   std::strncat(message,
                ". Nothing was run or written. Use a build for this CPU: tools/setup on this machine builds one, "
-               "or configure with -DJAMDEM_PORTABLE_ARCH=x86-64 (or -DJAMDEM_NATIVE=OFF) for a binary that runs "
-               "on every x86-64 node\n",
+               "or configure without -DJAMDEM_NATIVE=ON for a binary that runs on every x86-64 node\n",
                sizeof message - std::strlen(message) - 1);
   (void)!::write(2, message, std::strlen(message));
   ::_exit(2);

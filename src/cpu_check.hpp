@@ -1,6 +1,6 @@
 #pragma once
-// A binary built for instructions this CPU lacks (-march=native on another
-// machine, or the x86-64-v3 twin on an old node) refuses to start with a
+// A binary built for instructions this CPU lacks (a JAMDEM_NATIVE build,
+// -march=native, on another machine) refuses to start with a
 // message that names the missing instructions and the fix, instead of dying
 // of SIGILL somewhere in a campaign. The check runs before main and before
 // any static initializer of the engine (src/cpu_check.cpp, compiled for

@@ -4,7 +4,7 @@
 
 #include "revision.hpp"
 #include "src/analysis.hpp"
-#include "src/build_isa.hpp"
+#include "kernels/dispatch.hpp"
 #include "src/checkpoint.hpp"
 #include "src/driver.hpp"
 #include "src/format.hpp"
@@ -37,7 +37,7 @@ SeriesAttributes attributes(const Profile& p, const State& st) {
                {"rate", p.protocol.rate}};
   a.integers = {{"particles", s.particles}, {"seed", static_cast<std::int64_t>(s.seed)}};
   a.texts = {{"revision", kRevision},
-             {"isa", build_isa()},
+             {"isa", isa_in_use()},
              {"profile", p.resolved},
              {"rate_label", p.protocol.rate_label},
              {"distribution", s.distribution}};
@@ -48,7 +48,7 @@ void log_start(RunDirectory& run, const Profile& profile, const State& st, const
   const Collision small = collision(profile.scene.material, profile.scene.d_min(), profile.scene.d_min());
   run.log(format("jamdem %s, %s (%s): N = %lld, m3 = %.4f, t_c = %.6g, restitution = %.4f, dt = %.6g (t_c/%.4g), "
                  "edot_v = %.4g, %d threads",
-                 kRevision, build_isa(), what, static_cast<long long>(profile.scene.particles), third_moment(st.particles),
+                 kRevision, isa_in_use().c_str(), what, static_cast<long long>(profile.scene.particles), third_moment(st.particles),
                  small.contact_time, small.restitution, profile.dt(), 1 / profile.numerics.dt_over_tc,
                  profile.protocol.rate, omp_get_max_threads()));
 }

@@ -1,0 +1,139 @@
+#pragma once
+// Part of kernels/contact_forces.cpp (compiled for x86-64-v4), which includes it in the ISA's
+// namespace: the force kernel with explicit AVX-512 vectors.
+#include <cstdint>
+
+#include <immintrin.h>
+#include "kernels/block_forces.hpp"
+#include "kernels/pair_contact.hpp"
+
+namespace jamdem::JAMDEM_ISA_NS {
+namespace {
+
+using P = PackedParticles;
+constexpr std::uint32_t W = NeighbourList::kLanes;
+
+// GCC 12 warns inside its own avx512fintrin.h, whose masked intrinsics start
+// from a deliberately undefined register: not a defect of this code.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+
+// Block b with explicit 512-bit vectors, the 8 lanes in one register: GCC
+// vectorises the portable loop (block_forces_portable.hpp) less well, and leaves each row
+// a long dependency chain that the core overlaps little with the next row.
+// Here R rows go at once, statement by statement, so their chains
+// interleave. The operations are pair_contact's, in its order, with no fused
+// multiply-adds (-ffp-contract=off): the forces are the portable kernel's
+// bits (tests/test_forces.cpp).
+
+// Records r[0..7] (8 doubles each) in, their fields out: r[f] lane l = field f of record l.
+inline void transpose8(__m512d r[8]) {
+  __m512d t[8], u[8];
+  for (int i = 0; i < 4; ++i) {
+    t[2 * i] = _mm512_unpacklo_pd(r[2 * i], r[2 * i + 1]);      // a0 b0 a2 b2 a4 b4 a6 b6
+    t[2 * i + 1] = _mm512_unpackhi_pd(r[2 * i], r[2 * i + 1]);  // a1 b1 a3 b3 ...
+  }
+  const __m512i lo = _mm512_set_epi64(13, 12, 5, 4, 9, 8, 1, 0), hi = _mm512_set_epi64(15, 14, 7, 6, 11, 10, 3, 2);
+  for (int i = 0; i < 2; ++i) {
+    u[4 * i + 0] = _mm512_permutex2var_pd(t[4 * i + 0], lo, t[4 * i + 2]);  // a0 b0 c0 d0 a4 b4 c4 d4
+    u[4 * i + 1] = _mm512_permutex2var_pd(t[4 * i + 1], lo, t[4 * i + 3]);
+    u[4 * i + 2] = _mm512_permutex2var_pd(t[4 * i + 0], hi, t[4 * i + 2]);
+    u[4 * i + 3] = _mm512_permutex2var_pd(t[4 * i + 1], hi, t[4 * i + 3]);
+  }
+  const __m512i lo4 = _mm512_set_epi64(11, 10, 9, 8, 3, 2, 1, 0), hi4 = _mm512_set_epi64(15, 14, 13, 12, 7, 6, 5, 4);
+  for (int f = 0; f < 4; ++f) {
+    r[f] = _mm512_permutex2var_pd(u[f], lo4, u[f + 4]);
+    r[f + 4] = _mm512_permutex2var_pd(u[f], hi4, u[f + 4]);
+  }
+}
+
+// The 8 records of index[0..7], transposed into fields.
+inline void load_fields(const double* records, const std::uint32_t* index, __m512d field[8]) {
+  for (std::uint32_t l = 0; l < W; ++l) field[l] = _mm512_load_pd(records + std::size_t{P::kFields} * index[l]);
+  transpose8(field);
+}
+
+struct Lanes {  // a block's own particles, and the law's constants, one lane each
+  __m512d field[8];
+  __m512d half, three_halves, L, v_scale, k, gamma;
+};
+
+// rint in the current rounding mode (as __builtin_rint in minimum_image), then L times the rest
+inline __m512d image(__m512d a, __m512d L) {
+  return _mm512_mul_pd(L, _mm512_sub_pd(a, _mm512_roundscale_pd(a, _MM_FROUND_CUR_DIRECTION)));
+}
+
+// Rows [e, e + R W) of a block into the sums f[0..2].
+template <int R>
+inline void add_rows(const Lanes& i, const double* records, const std::uint32_t* js, __m512d f[3]) {
+  const __m512d zero = _mm512_setzero_pd();
+  __m512d j[R][8], x[R], y[R], z[R], sigma[R], r2[R], half_r2[R], inv_r[R], f_over_r[R];
+  __mmask8 touching[R];
+  for (int u = 0; u < R; ++u) load_fields(records, js + u * W, j[u]);
+  for (int u = 0; u < R; ++u) {
+    x[u] = image(_mm512_sub_pd(i.field[P::kSx], j[u][P::kSx]), i.L);
+    y[u] = image(_mm512_sub_pd(i.field[P::kSy], j[u][P::kSy]), i.L);
+    z[u] = image(_mm512_sub_pd(i.field[P::kSz], j[u][P::kSz]), i.L);
+  }
+  for (int u = 0; u < R; ++u) {
+    sigma[u] = _mm512_add_pd(_mm512_mul_pd(i.half, i.field[P::kDiameter]), _mm512_mul_pd(i.half, j[u][P::kDiameter]));
+    r2[u] = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(x[u], x[u]), _mm512_mul_pd(y[u], y[u])), _mm512_mul_pd(z[u], z[u]));
+    touching[u] = _mm512_cmp_pd_mask(r2[u], _mm512_mul_pd(sigma[u], sigma[u]), _CMP_LT_OQ) &
+                  _mm512_cmp_pd_mask(r2[u], zero, _CMP_GT_OQ);
+  }
+  for (int u = 0; u < R; ++u) {  // inverse_sqrt(r2)
+    inv_r[u] = _mm512_castsi512_pd(
+        _mm512_sub_epi64(_mm512_set1_epi64(0x5fe6eb50c7b537a9), _mm512_srli_epi64(_mm512_castpd_si512(r2[u]), 1)));
+    half_r2[u] = _mm512_mul_pd(i.half, r2[u]);
+  }
+  for (int step = 0; step < 4; ++step)
+    for (int u = 0; u < R; ++u)
+      inv_r[u] = _mm512_mul_pd(
+          inv_r[u], _mm512_sub_pd(i.three_halves, _mm512_mul_pd(_mm512_mul_pd(half_r2[u], inv_r[u]), inv_r[u])));
+  for (int u = 0; u < R; ++u) {
+    const __m512d overlap = _mm512_sub_pd(sigma[u], _mm512_mul_pd(r2[u], inv_r[u]));
+    const __m512d du = _mm512_sub_pd(i.field[P::kDsx], j[u][P::kDsx]);
+    const __m512d dv = _mm512_sub_pd(i.field[P::kDsy], j[u][P::kDsy]);
+    const __m512d dw = _mm512_sub_pd(i.field[P::kDsz], j[u][P::kDsz]);
+    const __m512d vn_r = _mm512_mul_pd(
+        i.v_scale, _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(du, x[u]), _mm512_mul_pd(dv, y[u])), _mm512_mul_pd(dw, z[u])));
+    const __m512d damping = _mm512_mul_pd(_mm512_mul_pd(i.gamma, vn_r), inv_r[u]);
+    f_over_r[u] = _mm512_maskz_mul_pd(touching[u], _mm512_sub_pd(_mm512_mul_pd(i.k, overlap), damping), inv_r[u]);
+  }
+  for (int u = 0; u < R; ++u) {  // in row order
+    f[0] = _mm512_add_pd(f[0], _mm512_mul_pd(f_over_r[u], x[u]));
+    f[1] = _mm512_add_pd(f[1], _mm512_mul_pd(f_over_r[u], y[u]));
+    f[2] = _mm512_add_pd(f[2], _mm512_mul_pd(f_over_r[u], z[u]));
+  }
+}
+
+void block_forces(const double* records, const NeighbourList& list, std::size_t b, std::size_t first, const ForceConstants& law,
+                  Particles& p) {
+  const std::uint32_t* lane = list.lane_particle.data() + b * W;
+  std::uint32_t own[W];  // record indices; spare lanes copy lane 0
+  for (std::uint32_t l = 0; l < W; ++l)
+    own[l] = static_cast<std::uint32_t>((lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0]) - first);
+  Lanes i;
+  load_fields(records, own, i.field);
+  i.half = _mm512_set1_pd(0.5), i.three_halves = _mm512_set1_pd(1.5);
+  i.L = _mm512_set1_pd(law.L), i.v_scale = _mm512_set1_pd(law.v_scale);
+  i.k = _mm512_set1_pd(law.k), i.gamma = _mm512_set1_pd(law.gamma);
+  __m512d f[3] = {_mm512_setzero_pd(), _mm512_setzero_pd(), _mm512_setzero_pd()};
+  const std::uint32_t* js = list.sliced.data();
+  std::uint32_t e = list.block_offset[b];
+  const std::uint32_t end = list.block_offset[b + 1];
+  for (; e + 4 * W <= end; e += 4 * W) add_rows<4>(i, records, js + e, f);
+  for (; e + 2 * W <= end; e += 2 * W) add_rows<2>(i, records, js + e, f);
+  if (e < end) add_rows<1>(i, records, js + e, f);
+  const __m256i lanes = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(lane));
+  const __mmask8 used =
+      _mm256_cmpneq_epu32_mask(lanes, _mm256_set1_epi32(static_cast<int>(NeighbourList::kNoParticle)));
+  _mm512_mask_i32scatter_pd(p.fx.data(), used, lanes, f[0], 8);
+  _mm512_mask_i32scatter_pd(p.fy.data(), used, lanes, f[1], 8);
+  _mm512_mask_i32scatter_pd(p.fz.data(), used, lanes, f[2], 8);
+}
+#pragma GCC diagnostic pop
+
+}  // namespace
+}  // namespace jamdem::JAMDEM_ISA_NS

@@ -1,0 +1,59 @@
+#pragma once
+// Part of kernels/contact_forces.cpp (compiled for baseline x86-64), which includes it in the ISA's
+// namespace: the force kernel as a loop that GCC vectorises (with SSE2).
+#include <cstdint>
+
+#include "kernels/block_forces.hpp"
+#include "kernels/pair_contact.hpp"
+
+namespace jamdem::JAMDEM_ISA_NS {
+namespace {
+
+using P = PackedParticles;
+constexpr std::uint32_t W = NeighbourList::kLanes;
+
+// Block b, portable: GCC vectorises the lane loop (at 256 bits on AVX2).
+// Two rows go through it at once, for the reason given in block_forces_avx512.hpp;
+// their terms are then added row by row, in order.
+void block_forces(const double* records, const NeighbourList& list, std::size_t b, std::size_t first, const ForceConstants& law,
+                  Particles& p) {
+  alignas(64) double fx[W] = {}, fy[W] = {}, fz[W] = {};
+  alignas(64) double tx[2 * W], ty[2 * W], tz[2 * W];
+  alignas(64) double own[P::kFields][2 * W];  // the lanes' fields, twice over for two rows
+  const std::uint32_t* lane = list.lane_particle.data() + b * W;
+  for (std::uint32_t l = 0; l < 2 * W; ++l) {
+    const std::uint32_t i = lane[l % W] != NeighbourList::kNoParticle ? lane[l % W] : lane[0];  // spare lanes copy lane 0
+    for (int f = 0; f < P::kFields; ++f) own[f][l] = records[P::kFields * (i - first) + f];
+  }
+  const double* __restrict r = records;
+  const std::uint32_t* __restrict js = list.sliced.data();
+  const auto add_rows = [&](std::uint32_t e, std::uint32_t rows) {
+#pragma omp simd aligned(tx, ty, tz : 64)
+    for (std::uint32_t l = 0; l < rows * W; ++l) {
+      const std::size_t j = std::size_t{P::kFields} * js[e + l];
+      const PairContact pc = pair_contact(own[P::kSx][l], own[P::kSy][l], own[P::kSz][l], own[P::kDsx][l],
+                                          own[P::kDsy][l], own[P::kDsz][l], 0.5 * own[P::kDiameter][l],
+                                          r[j + P::kSx], r[j + P::kSy], r[j + P::kSz], r[j + P::kDsx],
+                                          r[j + P::kDsy], r[j + P::kDsz], r[j + P::kDiameter], law.L, law.v_scale,
+                                          law.k, law.gamma);
+      tx[l] = pc.f_over_r * pc.x;
+      ty[l] = pc.f_over_r * pc.y;
+      tz[l] = pc.f_over_r * pc.z;
+    }
+    for (std::uint32_t row = 0; row < rows; ++row)
+      for (std::uint32_t l = 0; l < W; ++l)
+        fx[l] += tx[row * W + l], fy[l] += ty[row * W + l], fz[l] += tz[row * W + l];
+  };
+  std::uint32_t e = list.block_offset[b];
+  const std::uint32_t end = list.block_offset[b + 1];
+  for (; e + 2 * W <= end; e += 2 * W) add_rows(e, 2);
+  if (e < end) add_rows(e, 1);
+  for (std::uint32_t l = 0; l < W && lane[l] != NeighbourList::kNoParticle; ++l) {
+    p.fx[lane[l]] = fx[l];
+    p.fy[lane[l]] = fy[l];
+    p.fz[lane[l]] = fz[l];
+  }
+}
+
+}  // namespace
+}  // namespace jamdem::JAMDEM_ISA_NS

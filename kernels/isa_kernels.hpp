@@ -1,0 +1,28 @@
+#pragma once
+// The kernels compiled once per ISA path, as each path's library declares
+// them: in the namespace that JAMDEM_ISA_NS names (isa_avx512, isa_avx2,
+// isa_x86_64, or isa_native for a -march=native build; CMakeLists.txt).
+// Everything such a library defines outside the anonymous namespace lies in
+// that namespace (tests/check_isa_symbols checks it): a function or template
+// instance it defined under a shared name (std::vector code, an inline
+// function of a header) could be picked by the linker for the baseline code
+// too, and run instructions the CPU may lack.
+#include "kernels/contact_forces.hpp"
+#include "kernels/dispatch.hpp"
+#include "kernels/integrate.hpp"
+
+#ifndef JAMDEM_ISA_NS
+#error "kernels/isa_kernels.hpp is for the per-ISA kernel libraries, compiled with -DJAMDEM_ISA_NS=..."
+#endif
+
+namespace jamdem::JAMDEM_ISA_NS {
+
+// As jamdem::compute_contact_forces and jamdem::integrate, for this path.
+void compute_contact_forces(PackedParticles& packed, Particles& p, const NeighbourList& list, int buffer,
+                            const ContactLaw& law, double L, double dt, ContactMeasurements* measure);
+double integrate(Particles& p, const NeighbourList& list, PackedParticles& packed, int buffer, double L, double dt,
+                 double background_viscosity, Velocities* velocity);
+
+extern const KernelTable kKernels;  // kernels/kernel_table.cpp
+
+}  // namespace jamdem::JAMDEM_ISA_NS
