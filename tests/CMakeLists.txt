@@ -21,16 +21,12 @@ add_executable(jamdem_tests
   test_blow_up.cpp
   test_plan.cpp
   test_campaign.cpp
-  test_portable.cpp
+  test_isa_paths.cpp
   test_checkpoint_format.cpp)
 target_link_libraries(jamdem_tests PRIVATE jamdem_core GTest::gtest_main)
 target_compile_definitions(jamdem_tests PRIVATE JAMDEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
                                                 JAMDEM_BINARY="$<TARGET_FILE:jamdem>")
 add_dependencies(jamdem_tests jamdem)
-if(TARGET jamdem-portable)  # the portable twin, for the native-against-portable test
-  target_compile_definitions(jamdem_tests PRIVATE JAMDEM_PORTABLE_BINARY="$<TARGET_FILE:jamdem-portable>")
-  add_dependencies(jamdem_tests jamdem-portable)
-endif()
 # Passive waiting: ctest -j runs several multi-threaded tests on few cores,
 # where spinning OpenMP barriers would starve each other.
 set(test_environment ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
@@ -49,6 +45,21 @@ target_compile_definitions(jamdem_cli_tests PRIVATE JAMDEM_BINARY="$<TARGET_FILE
                                                     JAMDEM_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 add_dependencies(jamdem_cli_tests jamdem)
 gtest_discover_tests(jamdem_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES ${test_environment})
+
+# Each ISA path's kernel objects define no symbol outside their namespace
+# (kernels/isa_kernels.hpp): no copy of shared code compiled for AVX-512 or
+# AVX2 can end up in the baseline engine (tests/check_isa_symbols).
+get_property(isa_paths GLOBAL PROPERTY JAMDEM_ISA_PATHS)
+foreach(isa ${isa_paths})
+  add_test(NAME isa.KernelsOf_${isa}_StayInTheirNamespace
+           COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_isa_symbols isa_${isa} $<TARGET_OBJECTS:jamdem_isa_${isa}>
+           COMMAND_EXPAND_LISTS)
+endforeach()
+# And the linked binary holds AVX instructions in those kernels only.
+if(NOT JAMDEM_NATIVE)
+  add_test(NAME isa.BaselineCodeHoldsNoAvxInstruction
+           COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_isa_symbols --binary $<TARGET_FILE:jamdem>)
+endif()
 
 # What a user opens: the snapshots' XDMF index for ParaView, and every figure
 # of tools/plot.py (Debian's Python with h5py and matplotlib, from tools/setup).

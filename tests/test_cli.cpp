@@ -57,6 +57,7 @@ TEST_F(Cli, TinyRunWritesItsRunDirectory) {
   EXPECT_NE(r.output.find("t_c = "), std::string::npos);  // derived numbers printed at start
 }
 
+#if defined(JAMDEM_NATIVE_BUILD)
 TEST_F(Cli, ACpuWithoutTheCompiledInstructionsIsRefusedBeforeAnythingRuns) {
   if (!__builtin_cpu_supports("avx2")) GTEST_SKIP() << "this CPU has no AVX2: the native build does not use it";
   const std::string out = (dir / "run").string();
@@ -67,6 +68,32 @@ TEST_F(Cli, ACpuWithoutTheCompiledInstructionsIsRefusedBeforeAnythingRuns) {
   EXPECT_FALSE(fs::exists(out));
   EXPECT_EQ(jamdem_with_env("JAMDEM_TEST_CPU_LACKS=none", "keys").status, 0);
 }
+#else
+// The dispatching build (kernels/dispatch.hpp) takes the best ISA path the
+// CPU runs, names it in the log, and refuses a JAMDEM_ISA it cannot honour
+// before anything runs.
+TEST_F(Cli, TheBestIsaPathTheCpuRunsIsTakenAndAnImpossibleOneRefused) {
+  if (!__builtin_cpu_supports("x86-64-v3")) GTEST_SKIP() << "this CPU has no AVX2 path to fall back to";
+  const std::string out = (dir / "run").string();
+  const Result r = jamdem_with_env("JAMDEM_TEST_CPU_LACKS=avx512f", "run " + tiny() + " --out " + out);
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(read(dir / "run" / "log.txt").find(", avx2 (x86-64-v3 kernels, the best this CPU runs)"), std::string::npos);
+  fs::remove_all(out);
+
+  const Result forced = jamdem_with_env("JAMDEM_ISA=avx512 JAMDEM_TEST_CPU_LACKS=avx512f", "run " + tiny() + " --out " + out);
+  EXPECT_EQ(forced.status, 2);
+  EXPECT_NE(forced.output.find("JAMDEM_ISA=avx512: this CPU lacks instructions that path needs: avx512f"),
+            std::string::npos) << forced.output;
+  EXPECT_NE(forced.output.find("this binary holds: avx512 avx2 x86-64"), std::string::npos) << forced.output;
+  EXPECT_FALSE(fs::exists(out));
+  const Result unknown = jamdem_with_env("JAMDEM_ISA=sse9", "keys");
+  EXPECT_EQ(unknown.status, 2);
+  EXPECT_NE(unknown.output.find("JAMDEM_ISA=sse9: no such path"), std::string::npos) << unknown.output;
+
+  ASSERT_EQ(jamdem_with_env("JAMDEM_ISA=x86-64", "run " + tiny() + " --out " + out).status, 0);
+  EXPECT_NE(read(dir / "run" / "log.txt").find(", x86-64 (x86-64 kernels, forced by JAMDEM_ISA)"), std::string::npos);
+}
+#endif
 
 TEST_F(Cli, BadProfilesAreRefusedWithTheKeyNamed) {
   const std::string out = " --out " + (dir / "run").string();
@@ -153,7 +180,7 @@ TEST_F(Cli, CampaignSlurmWritesTheArrayAndRefusesWhatItCannotDo) {
   const std::string script = read(dir / "campaign" / "slurm" / "array.sh");
   for (const char* line : {"#SBATCH --array=0-2\n", "#SBATCH --cpus-per-task=2\n", "#SBATCH --time=1-00:00:00\n",
                            "#SBATCH --signal=B:USR1@600\n", "#SBATCH --requeue\n", "#SBATCH --partition=p1\n",
-                           "campaign task", "jamdem-portable", "scontrol requeue"})
+                           "campaign task", "scontrol requeue", "jamdem='" JAMDEM_BINARY "'\n"})
     EXPECT_NE(script.find(line), std::string::npos) << line << " not in:\n" << script;
   EXPECT_NE(r.output.find("submit it with: sbatch"), std::string::npos) << r.output;
   const Result status = jamdem("campaign status " + out);

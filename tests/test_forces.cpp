@@ -10,6 +10,7 @@
 #include <cmath>
 #include <random>
 
+#include "kernels/dispatch.hpp"
 #include "kernels/pair_contact.hpp"
 #include "src/prepare.hpp"
 #include "tests/support.hpp"
@@ -72,63 +73,70 @@ TEST(ContactForces, MatchBruteForceThroughACompression) {
   EXPECT_GT(pk.engine.neighbours().builds, builds_before + 2) << "too few Morton reorders were checked";
 }
 
-// The force kernel (AVX-512 where built for it) sums exactly what the scalar
-// pair law gives, entry by entry in list order: the same bits on every build
+// The force kernel of every ISA path this CPU runs (kernels/dispatch.hpp:
+// AVX-512, AVX2, baseline) sums exactly what the scalar pair law gives, entry by entry in list order: the same bits on every build
 // and for every team, whose threads read their neighbours across the share
 // boundaries from ghost copies (kernels/packed_particles.hpp).
 TEST(ContactForces, AreTheScalarPairLawSummedInListOrderToTheBit) {
   Packing pk;
   compress_to(pk.engine, pk.st, 0.66, -0.02);  // jammed: most entries are contacts
   const double skin = pk.engine.neighbours().skin;
+  const IsaPath& chosen = active_isa();
   for (int check = 0; check < 6; ++check) {
     const int team = 1 + check % 3;
     for (int k = 0; k < 50; ++k) pk.engine.advance(false);
-    Particles p = pk.st.particles;
-    const double L = pk.st.box_length(pk.engine.dt()), dt = pk.engine.dt();
-    const ContactLaw& law = pk.engine.law();
-    CellGrid grid;
-    NeighbourList list;
-    PackedParticles packed;
+    for (const IsaPath& path : isa_paths()) {  // every path this CPU runs
+      if (!missing_instructions(path).empty()) continue;
+      SCOPED_TRACE(path.name);
+      use_isa(path);
+      Particles p = pk.st.particles;
+      const double L = pk.st.box_length(pk.engine.dt()), dt = pk.engine.dt();
+      const ContactLaw& law = pk.engine.law();
+      CellGrid grid;
+      NeighbourList list;
+      PackedParticles packed;
 #pragma omp parallel num_threads(team)
-    {
-      rebuild_neighbours(p, L, skin, grid, list);
-      packed.resize(p, list, 0);
-      compute_contact_forces(packed, p, list, 0, law, L, dt);
-    }
-    std::size_t rows_of_four = 0, pair_left = 0, odd_rows = 0, ghosts = 0;  // every path of the kernel must run
-    for (std::size_t b = 0; b + 1 < list.block_offset.size(); ++b) {
-      const std::uint32_t rows = (list.block_offset[b + 1] - list.block_offset[b]) / NeighbourList::kLanes;
-      rows_of_four += rows >= 4;
-      pair_left += rows % 4 >= 2;
-      odd_rows += rows % 2;
-    }
-    for (const auto& g : list.ghosts) ghosts += g.size();
-    ASSERT_EQ(list.team, team);
-    ASSERT_GT(rows_of_four, 0u);
-    ASSERT_GT(pair_left, 0u);
-    ASSERT_GT(odd_rows, 0u);
-    if (team > 1) {
-      ASSERT_GT(ghosts, 0u) << "no neighbour across a share boundary was checked";
-    }
-    std::size_t touching = 0;
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      double f[3] = {0, 0, 0};
-      for (std::uint32_t e = list.offset[i]; e < list.offset[i + 1]; ++e) {
-        const std::uint32_t j = list.neighbour[e];
-        const PairContact c = pair_contact(p.sx[i], p.sy[i], p.sz[i], p.dsx[i], p.dsy[i], p.dsz[i], 0.5 * p.diameter[i],
-                                           p.sx[j], p.sy[j], p.sz[j], p.dsx[j], p.dsy[j], p.dsz[j], p.diameter[j], L,
-                                           L / dt, law.stiffness, law.viscosity);
-        touching += c.touching;
-        f[0] += c.f_over_r * c.x;
-        f[1] += c.f_over_r * c.y;
-        f[2] += c.f_over_r * c.z;
+      {
+        rebuild_neighbours(p, L, skin, grid, list);
+        packed.resize(p, list, 0);
+        compute_contact_forces(packed, p, list, 0, law, L, dt);
       }
-      ASSERT_EQ(std::bit_cast<std::uint64_t>(p.fx[i]), std::bit_cast<std::uint64_t>(f[0])) << "particle " << i;
-      ASSERT_EQ(std::bit_cast<std::uint64_t>(p.fy[i]), std::bit_cast<std::uint64_t>(f[1])) << "particle " << i;
-      ASSERT_EQ(std::bit_cast<std::uint64_t>(p.fz[i]), std::bit_cast<std::uint64_t>(f[2])) << "particle " << i;
+      std::size_t rows_of_four = 0, pair_left = 0, odd_rows = 0, ghosts = 0;  // every path of the kernel must run
+      for (std::size_t b = 0; b + 1 < list.block_offset.size(); ++b) {
+        const std::uint32_t rows = (list.block_offset[b + 1] - list.block_offset[b]) / NeighbourList::kLanes;
+        rows_of_four += rows >= 4;
+        pair_left += rows % 4 >= 2;
+        odd_rows += rows % 2;
+      }
+      for (const auto& g : list.ghosts) ghosts += g.size();
+      ASSERT_EQ(list.team, team);
+      ASSERT_GT(rows_of_four, 0u);
+      ASSERT_GT(pair_left, 0u);
+      ASSERT_GT(odd_rows, 0u);
+      if (team > 1) {
+        ASSERT_GT(ghosts, 0u) << "no neighbour across a share boundary was checked";
+      }
+      std::size_t touching = 0;
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        double f[3] = {0, 0, 0};
+        for (std::uint32_t e = list.offset[i]; e < list.offset[i + 1]; ++e) {
+          const std::uint32_t j = list.neighbour[e];
+          const PairContact c = pair_contact(p.sx[i], p.sy[i], p.sz[i], p.dsx[i], p.dsy[i], p.dsz[i], 0.5 * p.diameter[i],
+                                             p.sx[j], p.sy[j], p.sz[j], p.dsx[j], p.dsy[j], p.dsz[j], p.diameter[j], L,
+                                             L / dt, law.stiffness, law.viscosity);
+          touching += c.touching;
+          f[0] += c.f_over_r * c.x;
+          f[1] += c.f_over_r * c.y;
+          f[2] += c.f_over_r * c.z;
+        }
+        ASSERT_EQ(std::bit_cast<std::uint64_t>(p.fx[i]), std::bit_cast<std::uint64_t>(f[0])) << "particle " << i;
+        ASSERT_EQ(std::bit_cast<std::uint64_t>(p.fy[i]), std::bit_cast<std::uint64_t>(f[1])) << "particle " << i;
+        ASSERT_EQ(std::bit_cast<std::uint64_t>(p.fz[i]), std::bit_cast<std::uint64_t>(f[2])) << "particle " << i;
+      }
+      EXPECT_GT(touching, 3 * p.size()) << "too few contacts checked";
     }
-    EXPECT_GT(touching, 3 * p.size()) << "too few contacts checked";
   }
+  use_isa(chosen);
 }
 
 double ulp(double x) { return std::nextafter(std::abs(x), INFINITY) - std::abs(x); }

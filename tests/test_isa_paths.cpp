@@ -1,16 +1,18 @@
-// The portable twin (jamdem-portable: baseline x86-64, what SLURM arrays
-// run) and the native build (-march=native) give bitwise identical series and
-// final states for the same profile, and a run stopped by one continues in
-// the other as if it never stopped: a run may move between nodes.
+// Every ISA path of the binary (kernels/dispatch.hpp) that this CPU runs
+// gives bitwise identical series and final states for the same profile, and
+// a run stopped on one path continues on another as if it never stopped: a
+// run may move between nodes of different CPUs.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <fstream>
 #include <thread>
 
+#include "kernels/dispatch.hpp"
 #include "src/checkpoint.hpp"
 #include "tests/run_binary.hpp"
 #include "tests/support.hpp"
@@ -25,8 +27,13 @@ std::string read_file(const fs::path& p) {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
-#ifdef JAMDEM_PORTABLE_BINARY
-int run(const char* binary, const std::vector<std::string>& args) { return wait_for_exit(spawn(binary, args, true)); }
+// The binary on ISA path `isa`, to its end.
+int run_on(const std::string& isa, const std::vector<std::string>& args) {
+  ::setenv("JAMDEM_ISA", isa.c_str(), 1);
+  const int status = wait_for_exit(spawn(JAMDEM_BINARY, args, true));
+  ::unsetenv("JAMDEM_ISA");
+  return status;
+}
 
 void expect_same_run(const fs::path& a, const fs::path& b) {
   expect_identical_datasets(read_datasets(a / "series.h5"), read_datasets(b / "series.h5"), "series");
@@ -42,13 +49,13 @@ void expect_same_run(const fs::path& a, const fs::path& b) {
     ASSERT_EQ(sa.particles.dsz[i], sb.particles.dsz[i]) << "particle " << i;
   }
 }
-#endif
 
-TEST(Portable, NativeAndPortableBuildsGiveTheSameBitsAndShareCheckpoints) {
-#ifndef JAMDEM_PORTABLE_BINARY
-  GTEST_SKIP() << "this build has no portable twin (JAMDEM_NATIVE=OFF: jamdem itself is portable)";
-#else
-  const fs::path dir = fs::temp_directory_path() / ("jamdem-portable-" + std::to_string(::getpid()));
+TEST(IsaPaths, EveryPathGivesTheSameBitsAndTheyShareCheckpoints) {
+  std::vector<std::string> paths;  // best first
+  for (const IsaPath& p : isa_paths())
+    if (missing_instructions(p).empty()) paths.push_back(p.name);
+  if (paths.size() < 2) GTEST_SKIP() << "one ISA path only (a JAMDEM_NATIVE build, or a CPU without AVX2)";
+  const fs::path dir = fs::temp_directory_path() / ("jamdem-isa-paths-" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const std::string profile = std::string(JAMDEM_SOURCE_DIR) + "/tests/eventful.toml";
   const std::vector<std::string> set = {"--set", "output.checkpoint_every_steps=20000", "--set",
@@ -57,24 +64,25 @@ TEST(Portable, NativeAndPortableBuildsGiveTheSameBitsAndShareCheckpoints) {
     a.insert(a.end(), set.begin(), set.end());
     return a;
   };
-  ASSERT_EQ(run(JAMDEM_BINARY, args({"run", profile, "--out", (dir / "native").string()})), 0);
-  ASSERT_EQ(run(JAMDEM_PORTABLE_BINARY, args({"run", profile, "--out", (dir / "portable").string()})), 0);
-  expect_same_run(dir / "native", dir / "portable");
-  EXPECT_NE(read_file(dir / "native" / "log.txt").find(", native ("), std::string::npos);
-  EXPECT_EQ(read_file(dir / "portable" / "log.txt").find(", native ("), std::string::npos);
+  for (const std::string& isa : paths) {
+    ASSERT_EQ(run_on(isa, args({"run", profile, "--out", (dir / isa).string()})), 0) << isa;
+    EXPECT_NE(read_file(dir / isa / "log.txt").find(", " + isa + " ("), std::string::npos) << isa;
+    if (isa != paths.front()) expect_same_run(dir / paths.front(), dir / isa);
+  }
 
-  // Stopped by the native build in the compression, continued by the portable one.
+  // Stopped on the best path in the compression, continued on the baseline one.
+  ::setenv("JAMDEM_ISA", paths.front().c_str(), 1);
   const pid_t pid = spawn(JAMDEM_BINARY, args({"run", profile, "--out", (dir / "moved").string()}), true);
+  ::unsetenv("JAMDEM_ISA");
   for (int k = 0; k < 3000 && read_file(dir / "moved" / "log.txt").find("phase compression") == std::string::npos; ++k)
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   ::kill(pid, SIGTERM);
   wait_for_exit(pid);
   ASSERT_NE(read_file(dir / "moved" / "log.txt").find("stopped by SIGTERM"), std::string::npos);
-  ASSERT_EQ(run(JAMDEM_PORTABLE_BINARY, {"resume", (dir / "moved").string(), "--threads", "1"}), 0);
-  expect_same_run(dir / "native", dir / "moved");
+  ASSERT_EQ(run_on(paths.back(), {"resume", (dir / "moved").string(), "--threads", "1"}), 0);
+  expect_same_run(dir / paths.front(), dir / "moved");
   fs::remove_all(dir);
-#endif
 }
 
 }  // namespace
