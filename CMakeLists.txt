@@ -9,6 +9,15 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 
 option(JAMDEM_NATIVE "Build for this machine's CPU only (-march=native everywhere), without run-time dispatch" OFF)
+# A build tree configured before run-time dispatch holds JAMDEM_NATIVE=ON,
+# the old default, and the portable twin's options: reset them once, or
+# such a tree (build/ of every checkout) would go on building for its CPU only.
+if(DEFINED CACHE{JAMDEM_PORTABLE_TWIN})
+  message(STATUS "jamdem: a build tree from before run-time dispatch: JAMDEM_NATIVE reset to OFF")
+  set(JAMDEM_NATIVE OFF CACHE BOOL "Build for this machine's CPU only (-march=native everywhere), without run-time dispatch" FORCE)
+  unset(JAMDEM_PORTABLE_TWIN CACHE)
+  unset(JAMDEM_PORTABLE_ARCH CACHE)
+endif()
 option(JAMDEM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(JAMDEM_BUILD_BENCH "Build the Google Benchmark kernels" ON)
 
