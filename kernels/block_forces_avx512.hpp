@@ -5,6 +5,7 @@
 
 #include <immintrin.h>
 #include "kernels/block_forces.hpp"
+#include "kernels/lane_law.hpp"
 #include "kernels/pair_contact.hpp"
 
 namespace jamdem::JAMDEM_ISA_NS {
@@ -23,9 +24,8 @@ constexpr std::uint32_t W = NeighbourList::kLanes;
 // vectorises the portable loop (block_forces_portable.hpp) less well, and leaves each row
 // a long dependency chain that the core overlaps little with the next row.
 // Here R rows go at once, statement by statement, so their chains
-// interleave. The operations are pair_contact's, in its order, with no fused
-// multiply-adds (-ffp-contract=off): the forces are the portable kernel's
-// bits (tests/test_forces.cpp).
+// interleave (kernels/lane_law.hpp, which also keeps the forces the
+// portable kernel's bits: tests/test_forces.cpp).
 
 // Records r[0..7] (8 doubles each) in, their fields out: r[f] lane l = field f of record l.
 inline void transpose8(__m512d r[8]) {
@@ -54,58 +54,31 @@ inline void load_fields(const double* records, const std::uint32_t* index, __m51
   transpose8(field);
 }
 
-struct Lanes {  // a block's own particles, and the law's constants, one lane each
-  __m512d field[8];
-  __m512d half, three_halves, L, v_scale, k, gamma;
+// The lane operations of kernels/lane_law.hpp, 8 lanes to a register.
+struct Avx512 {
+  using Reg = __m512d;
+  using Mask = __mmask8;
+  static Reg add(Reg a, Reg b) { return _mm512_add_pd(a, b); }
+  static Reg sub(Reg a, Reg b) { return _mm512_sub_pd(a, b); }
+  static Reg mul(Reg a, Reg b) { return _mm512_mul_pd(a, b); }
+  static Reg rint(Reg a) { return _mm512_roundscale_pd(a, _MM_FROUND_CUR_DIRECTION); }
+  static Mask touching(Reg r2, Reg sigma2) {
+    return _mm512_cmp_pd_mask(r2, sigma2, _CMP_LT_OQ) & _mm512_cmp_pd_mask(r2, _mm512_setzero_pd(), _CMP_GT_OQ);
+  }
+  static Reg mul_if(Mask m, Reg a, Reg b) { return _mm512_maskz_mul_pd(m, a, b); }
+  static Reg seed(Reg r2) {
+    return _mm512_castsi512_pd(
+        _mm512_sub_epi64(_mm512_set1_epi64(0x5fe6eb50c7b537a9), _mm512_srli_epi64(_mm512_castpd_si512(r2), 1)));
+  }
 };
 
-// rint in the current rounding mode (as __builtin_rint in minimum_image), then L times the rest
-inline __m512d image(__m512d a, __m512d L) {
-  return _mm512_mul_pd(L, _mm512_sub_pd(a, _mm512_roundscale_pd(a, _MM_FROUND_CUR_DIRECTION)));
-}
-
-// Rows [e, e + R W) of a block into the sums f[0..2].
+// Rows [e, e + R W) of a block, own[0..7] its particles' fields, into the sums f[0..2].
 template <int R>
-inline void add_rows(const Lanes& i, const double* records, const std::uint32_t* js, __m512d f[3]) {
-  const __m512d zero = _mm512_setzero_pd();
-  __m512d j[R][8], x[R], y[R], z[R], sigma[R], r2[R], half_r2[R], inv_r[R], f_over_r[R];
-  __mmask8 touching[R];
+inline void add_rows(const __m512d own[8], const LawRegisters<Avx512>& c, const double* records,
+                     const std::uint32_t* js, __m512d f[3]) {
+  __m512d j[R][8];
   for (int u = 0; u < R; ++u) load_fields(records, js + u * W, j[u]);
-  for (int u = 0; u < R; ++u) {
-    x[u] = image(_mm512_sub_pd(i.field[P::kSx], j[u][P::kSx]), i.L);
-    y[u] = image(_mm512_sub_pd(i.field[P::kSy], j[u][P::kSy]), i.L);
-    z[u] = image(_mm512_sub_pd(i.field[P::kSz], j[u][P::kSz]), i.L);
-  }
-  for (int u = 0; u < R; ++u) {
-    sigma[u] = _mm512_add_pd(_mm512_mul_pd(i.half, i.field[P::kDiameter]), _mm512_mul_pd(i.half, j[u][P::kDiameter]));
-    r2[u] = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(x[u], x[u]), _mm512_mul_pd(y[u], y[u])), _mm512_mul_pd(z[u], z[u]));
-    touching[u] = _mm512_cmp_pd_mask(r2[u], _mm512_mul_pd(sigma[u], sigma[u]), _CMP_LT_OQ) &
-                  _mm512_cmp_pd_mask(r2[u], zero, _CMP_GT_OQ);
-  }
-  for (int u = 0; u < R; ++u) {  // inverse_sqrt(r2)
-    inv_r[u] = _mm512_castsi512_pd(
-        _mm512_sub_epi64(_mm512_set1_epi64(0x5fe6eb50c7b537a9), _mm512_srli_epi64(_mm512_castpd_si512(r2[u]), 1)));
-    half_r2[u] = _mm512_mul_pd(i.half, r2[u]);
-  }
-  for (int step = 0; step < 4; ++step)
-    for (int u = 0; u < R; ++u)
-      inv_r[u] = _mm512_mul_pd(
-          inv_r[u], _mm512_sub_pd(i.three_halves, _mm512_mul_pd(_mm512_mul_pd(half_r2[u], inv_r[u]), inv_r[u])));
-  for (int u = 0; u < R; ++u) {
-    const __m512d overlap = _mm512_sub_pd(sigma[u], _mm512_mul_pd(r2[u], inv_r[u]));
-    const __m512d du = _mm512_sub_pd(i.field[P::kDsx], j[u][P::kDsx]);
-    const __m512d dv = _mm512_sub_pd(i.field[P::kDsy], j[u][P::kDsy]);
-    const __m512d dw = _mm512_sub_pd(i.field[P::kDsz], j[u][P::kDsz]);
-    const __m512d vn_r = _mm512_mul_pd(
-        i.v_scale, _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(du, x[u]), _mm512_mul_pd(dv, y[u])), _mm512_mul_pd(dw, z[u])));
-    const __m512d damping = _mm512_mul_pd(_mm512_mul_pd(i.gamma, vn_r), inv_r[u]);
-    f_over_r[u] = _mm512_maskz_mul_pd(touching[u], _mm512_sub_pd(_mm512_mul_pd(i.k, overlap), damping), inv_r[u]);
-  }
-  for (int u = 0; u < R; ++u) {  // in row order
-    f[0] = _mm512_add_pd(f[0], _mm512_mul_pd(f_over_r[u], x[u]));
-    f[1] = _mm512_add_pd(f[1], _mm512_mul_pd(f_over_r[u], y[u]));
-    f[2] = _mm512_add_pd(f[2], _mm512_mul_pd(f_over_r[u], z[u]));
-  }
+  add_lane_law<Avx512, R>([&](int) { return own; }, j, c, [&](int) { return f; });
 }
 
 void block_forces(const double* records, const NeighbourList& list, std::size_t b, std::size_t first, const ForceConstants& law,
@@ -114,18 +87,17 @@ void block_forces(const double* records, const NeighbourList& list, std::size_t 
   std::uint32_t own[W];  // record indices; spare lanes copy lane 0
   for (std::uint32_t l = 0; l < W; ++l)
     own[l] = static_cast<std::uint32_t>((lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0]) - first);
-  Lanes i;
-  load_fields(records, own, i.field);
-  i.half = _mm512_set1_pd(0.5), i.three_halves = _mm512_set1_pd(1.5);
-  i.L = _mm512_set1_pd(law.L), i.v_scale = _mm512_set1_pd(law.v_scale);
-  i.k = _mm512_set1_pd(law.k), i.gamma = _mm512_set1_pd(law.gamma);
+  __m512d fields[8];
+  load_fields(records, own, fields);
+  const LawRegisters<Avx512> c{_mm512_set1_pd(0.5), _mm512_set1_pd(1.5),     _mm512_set1_pd(law.L),
+                                _mm512_set1_pd(law.v_scale), _mm512_set1_pd(law.k), _mm512_set1_pd(law.gamma)};
   __m512d f[3] = {_mm512_setzero_pd(), _mm512_setzero_pd(), _mm512_setzero_pd()};
   const std::uint32_t* js = list.sliced.data();
   std::uint32_t e = list.block_offset[b];
   const std::uint32_t end = list.block_offset[b + 1];
-  for (; e + 4 * W <= end; e += 4 * W) add_rows<4>(i, records, js + e, f);
-  for (; e + 2 * W <= end; e += 2 * W) add_rows<2>(i, records, js + e, f);
-  if (e < end) add_rows<1>(i, records, js + e, f);
+  for (; e + 4 * W <= end; e += 4 * W) add_rows<4>(fields, c, records, js + e, f);
+  for (; e + 2 * W <= end; e += 2 * W) add_rows<2>(fields, c, records, js + e, f);
+  if (e < end) add_rows<1>(fields, c, records, js + e, f);
   const __m256i lanes = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(lane));
   const __mmask8 used =
       _mm256_cmpneq_epu32_mask(lanes, _mm256_set1_epi32(static_cast<int>(NeighbourList::kNoParticle)));

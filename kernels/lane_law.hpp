@@ -1,0 +1,67 @@
+#pragma once
+// The pair law of kernels/pair_contact.hpp on vectors of lanes: the one
+// definition that the explicit kernels (block_forces_avx512.hpp,
+// block_forces_avx2.hpp) share, each with its vector type. V gives its
+// register type Reg, a mask type Mask and these operations on all lanes:
+//   add, sub, mul; rint (in the current rounding mode, as __builtin_rint);
+//   touching(r2, sigma2) (r2 < sigma2 and r2 > 0, as the scalar law);
+//   mul_if(mask, a, b) (a * b where mask holds, else +0.0, as the scalar
+//   law's select); seed(r2) (inverse_sqrt's bit-level seed).
+// H vectors go at once, statement by statement, so that their dependency
+// chains interleave (bench/README.md, step 9). The operations are
+// pair_contact's, in its order, with no fused multiply-adds
+// (-ffp-contract=off): every lane gives the scalar law's bits.
+#include "kernels/packed_particles.hpp"
+
+namespace jamdem {
+
+template <class V>
+struct LawRegisters {  // the law's constants in every lane
+  typename V::Reg half, three_halves, L, v_scale, k, gamma;
+};
+
+// Vector u: its own particles' fields own(u)[field], its neighbours' fields
+// j[u][field]; adds the neighbours' forces to sum(u)[0..2], in u order.
+template <class V, int H, class Own, class Sum>
+inline void add_lane_law(Own own, const typename V::Reg (&j)[H][8], const LawRegisters<V>& c, Sum sum) {
+  using R = typename V::Reg;
+  using P = PackedParticles;
+  R x[H], y[H], z[H], sigma[H], r2[H], half_r2[H], inv_r[H], f_over_r[H];
+  typename V::Mask touching[H];
+  for (int u = 0; u < H; ++u) {  // L minimum_image(s_i - s_j)
+    x[u] = V::sub(own(u)[P::kSx], j[u][P::kSx]);
+    y[u] = V::sub(own(u)[P::kSy], j[u][P::kSy]);
+    z[u] = V::sub(own(u)[P::kSz], j[u][P::kSz]);
+    x[u] = V::mul(c.L, V::sub(x[u], V::rint(x[u])));
+    y[u] = V::mul(c.L, V::sub(y[u], V::rint(y[u])));
+    z[u] = V::mul(c.L, V::sub(z[u], V::rint(z[u])));
+  }
+  for (int u = 0; u < H; ++u) {
+    sigma[u] = V::add(V::mul(c.half, own(u)[P::kDiameter]), V::mul(c.half, j[u][P::kDiameter]));
+    r2[u] = V::add(V::add(V::mul(x[u], x[u]), V::mul(y[u], y[u])), V::mul(z[u], z[u]));
+    touching[u] = V::touching(r2[u], V::mul(sigma[u], sigma[u]));
+  }
+  for (int u = 0; u < H; ++u) {  // inverse_sqrt(r2)
+    inv_r[u] = V::seed(r2[u]);
+    half_r2[u] = V::mul(c.half, r2[u]);
+  }
+  for (int step = 0; step < 4; ++step)
+    for (int u = 0; u < H; ++u)
+      inv_r[u] = V::mul(inv_r[u], V::sub(c.three_halves, V::mul(V::mul(half_r2[u], inv_r[u]), inv_r[u])));
+  for (int u = 0; u < H; ++u) {
+    const R overlap = V::sub(sigma[u], V::mul(r2[u], inv_r[u]));
+    const R du = V::sub(own(u)[P::kDsx], j[u][P::kDsx]);
+    const R dv = V::sub(own(u)[P::kDsy], j[u][P::kDsy]);
+    const R dw = V::sub(own(u)[P::kDsz], j[u][P::kDsz]);
+    const R vn_r = V::mul(c.v_scale, V::add(V::add(V::mul(du, x[u]), V::mul(dv, y[u])), V::mul(dw, z[u])));
+    const R damping = V::mul(V::mul(c.gamma, vn_r), inv_r[u]);
+    f_over_r[u] = V::mul_if(touching[u], V::sub(V::mul(c.k, overlap), damping), inv_r[u]);
+  }
+  for (int u = 0; u < H; ++u) {  // in row order
+    sum(u)[0] = V::add(sum(u)[0], V::mul(f_over_r[u], x[u]));
+    sum(u)[1] = V::add(sum(u)[1], V::mul(f_over_r[u], y[u]));
+    sum(u)[2] = V::add(sum(u)[2], V::mul(f_over_r[u], z[u]));
+  }
+}
+
+}  // namespace jamdem
