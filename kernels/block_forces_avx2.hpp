@@ -4,7 +4,7 @@
 // 8 lanes of a block in two 256-bit halves. The auto-vectorised portable loop
 // ran 3.2x slower than the AVX-512 kernel here: AVX2 has no gather GCC
 // will use, so it loaded each lane's seven fields one double at a time
-// (bench/README.md, "The AVX2 path"). Here the records are loaded 16 bytes
+// (bench/README.md, "ISA paths"). Here the records are loaded 16 bytes
 // at a time and transposed, as the AVX-512 kernel does with whole records,
 // and two rows go at once; the arithmetic is kernels/lane_law.hpp's, as in
 // the AVX-512 kernel: the same bits.
@@ -14,7 +14,6 @@
 
 #include "kernels/block_forces.hpp"
 #include "kernels/lane_law.hpp"
-#include "kernels/pair_contact.hpp"
 
 namespace jamdem::JAMDEM_ISA_NS {
 namespace {

@@ -1,12 +1,13 @@
 #pragma once
-// Part of kernels/contact_forces.cpp (compiled for x86-64-v4), which includes it in the ISA's
-// namespace: the force kernel with explicit AVX-512 vectors.
+// Part of kernels/contact_forces.cpp (compiled for x86-64-v4), which
+// includes it in the ISA's namespace: the force kernel with explicit AVX-512
+// vectors.
+#include <immintrin.h>
+
 #include <cstdint>
 
-#include <immintrin.h>
 #include "kernels/block_forces.hpp"
 #include "kernels/lane_law.hpp"
-#include "kernels/pair_contact.hpp"
 
 namespace jamdem::JAMDEM_ISA_NS {
 namespace {
@@ -21,10 +22,10 @@ constexpr std::uint32_t W = NeighbourList::kLanes;
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 
 // Block b with explicit 512-bit vectors, the 8 lanes in one register: GCC
-// vectorises the portable loop (block_forces_portable.hpp) less well, and leaves each row
-// a long dependency chain that the core overlaps little with the next row.
-// Here R rows go at once, statement by statement, so their chains
-// interleave (kernels/lane_law.hpp, which also keeps the forces the
+// vectorises the portable loop (block_forces_portable.hpp) less well, and
+// leaves each row a long dependency chain that the core overlaps little with
+// the next row. Here R rows go at once, statement by statement, so their
+// chains interleave (kernels/lane_law.hpp, which also keeps the forces the
 // portable kernel's bits: tests/test_forces.cpp).
 
 // Records r[0..7] (8 doubles each) in, their fields out: r[f] lane l = field f of record l.
@@ -81,8 +82,8 @@ inline void add_rows(const __m512d own[8], const LawRegisters<Avx512>& c, const 
   add_lane_law<Avx512, R>([&](int) { return own; }, j, c, [&](int) { return f; });
 }
 
-void block_forces(const double* records, const NeighbourList& list, std::size_t b, std::size_t first, const ForceConstants& law,
-                  Particles& p) {
+void block_forces(const double* records, const NeighbourList& list, std::size_t b, std::size_t first,
+                  const ForceConstants& law, Particles& p) {
   const std::uint32_t* lane = list.lane_particle.data() + b * W;
   std::uint32_t own[W];  // record indices; spare lanes copy lane 0
   for (std::uint32_t l = 0; l < W; ++l)

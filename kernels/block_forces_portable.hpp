@@ -1,6 +1,7 @@
 #pragma once
-// Part of kernels/contact_forces.cpp (compiled for baseline x86-64), which includes it in the ISA's
-// namespace: the force kernel as a loop that GCC vectorises (with SSE2).
+// Part of kernels/contact_forces.cpp (compiled for baseline x86-64), which
+// includes it in the ISA's namespace: the force kernel as a loop that GCC
+// vectorises (with SSE2).
 #include <cstdint>
 
 #include "kernels/block_forces.hpp"
@@ -12,11 +13,11 @@ namespace {
 using P = PackedParticles;
 constexpr std::uint32_t W = NeighbourList::kLanes;
 
-// Block b, portable: GCC vectorises the lane loop (at 256 bits on AVX2).
-// Two rows go through it at once, for the reason given in block_forces_avx512.hpp;
-// their terms are then added row by row, in order.
-void block_forces(const double* records, const NeighbourList& list, std::size_t b, std::size_t first, const ForceConstants& law,
-                  Particles& p) {
+// Block b: GCC vectorises the lane loop. Two rows go through it at once,
+// for the reason given in kernels/lane_law.hpp; their terms are then added
+// row by row, in order.
+void block_forces(const double* records, const NeighbourList& list, std::size_t b, std::size_t first,
+                  const ForceConstants& law, Particles& p) {
   alignas(64) double fx[W] = {}, fy[W] = {}, fz[W] = {};
   alignas(64) double tx[2 * W], ty[2 * W], tz[2 * W];
   alignas(64) double own[P::kFields][2 * W];  // the lanes' fields, twice over for two rows

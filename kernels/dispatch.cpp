@@ -43,17 +43,24 @@ struct Feature {
   bool present;
 };
 
-// What each -march level adds (GCC's definition of x86-64-v2 to -v4).
-// __builtin_cpu_supports takes only literal names.
+// The instructions of GCC's x86-64-v2 to -v4 that the messages name;
+// __builtin_cpu_supports("x86-64-vN") then checks the whole level (with
+// cx16, sahf, xsave...). __builtin_cpu_supports takes only literal names.
 std::string lacking(const char* arch) {
   __builtin_cpu_init();
-  const Feature v2[] = {{"sse3", __builtin_cpu_supports("sse3") != 0},     {"ssse3", __builtin_cpu_supports("ssse3") != 0},
-                        {"sse4.1", __builtin_cpu_supports("sse4.1") != 0}, {"sse4.2", __builtin_cpu_supports("sse4.2") != 0},
+  const Feature v2[] = {{"sse3", __builtin_cpu_supports("sse3") != 0},
+                        {"ssse3", __builtin_cpu_supports("ssse3") != 0},
+                        {"sse4.1", __builtin_cpu_supports("sse4.1") != 0},
+                        {"sse4.2", __builtin_cpu_supports("sse4.2") != 0},
                         {"popcnt", __builtin_cpu_supports("popcnt") != 0}};
-  const Feature v3[] = {{"avx", __builtin_cpu_supports("avx") != 0},   {"avx2", __builtin_cpu_supports("avx2") != 0},
-                        {"bmi", __builtin_cpu_supports("bmi") != 0},   {"bmi2", __builtin_cpu_supports("bmi2") != 0},
-                        {"f16c", __builtin_cpu_supports("f16c") != 0}, {"fma", __builtin_cpu_supports("fma") != 0},
-                        {"lzcnt", __builtin_cpu_supports("lzcnt") != 0}, {"movbe", __builtin_cpu_supports("movbe") != 0}};
+  const Feature v3[] = {{"avx", __builtin_cpu_supports("avx") != 0},
+                        {"avx2", __builtin_cpu_supports("avx2") != 0},
+                        {"bmi", __builtin_cpu_supports("bmi") != 0},
+                        {"bmi2", __builtin_cpu_supports("bmi2") != 0},
+                        {"f16c", __builtin_cpu_supports("f16c") != 0},
+                        {"fma", __builtin_cpu_supports("fma") != 0},
+                        {"lzcnt", __builtin_cpu_supports("lzcnt") != 0},
+                        {"movbe", __builtin_cpu_supports("movbe") != 0}};
   const Feature v4[] = {{"avx512f", __builtin_cpu_supports("avx512f") != 0},
                         {"avx512bw", __builtin_cpu_supports("avx512bw") != 0},
                         {"avx512cd", __builtin_cpu_supports("avx512cd") != 0},
@@ -71,6 +78,10 @@ std::string lacking(const char* arch) {
   };
   if (level >= 3) check(v2), check(v3);
   if (level >= 4) check(v4);
+  const bool whole_level = level == 4 ? __builtin_cpu_supports("x86-64-v4") != 0
+                           : level == 3 ? __builtin_cpu_supports("x86-64-v3") != 0
+                                        : true;
+  if (missing.empty() && !whole_level) missing = arch;  // a part of the level not named above
   return missing;
 }
 #endif
