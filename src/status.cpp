@@ -105,6 +105,9 @@ std::string describe_run(const fs::path& run) {
   }
   if (s && s->phase == phase_name(Phase::Done))
     out += "  complete\n";
+  else if (!fs::exists(run / "series.h5"))  // what `jamdem import` makes: a state, not a run
+    out += "  a state without a series (as `jamdem import` writes one): start a run from it with "
+           "`jamdem run --from " + run.string() + "`\n";
   else if (!alive)
     out += "  continue it with: jamdem resume " + run.string() + "\n";
   return out;

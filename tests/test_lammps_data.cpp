@@ -91,6 +91,12 @@ TEST_F(LammpsData, AnExportImportedAndExportedAgainIsTheSameToTheLastDigit) {
   const Result r = jamdem("run --from " + (dir / "imported").string() + " --set protocol.phi_end=0.565 --threads 1 --out " +
                           (dir / "onward").string());
   EXPECT_EQ(r.status, 0) << r.output;
+  // An imported state is no run to resume; status and resume say what to do.
+  const Result resumed = jamdem("resume " + (dir / "imported").string());
+  EXPECT_EQ(resumed.status, 2) << resumed.output;
+  EXPECT_NE(resumed.output.find("jamdem run --from"), std::string::npos) << resumed.output;
+  EXPECT_NE(jamdem("status " + (dir / "imported").string()).output.find("start a run from it with `jamdem run --from"),
+            std::string::npos);
 }
 
 TEST_F(LammpsData, FilesAsOtherWritersMakeThemReadAsTheSamePacking) {
