@@ -33,6 +33,8 @@ prepare_rate = -1e-2
 relax_time = 20.0
 phi_start = 0.62
 phi_end = 0.70
+[numerics]
+dt_over_tc = 0.02  # the paper's: the kills and signals below are timed for this many steps
 [output]
 every_phi = 5e-4
 progress_every_s = 0.2

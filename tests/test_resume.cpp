@@ -40,6 +40,8 @@ relax_time = 20.0
 phi_start = 0.62
 phi_end = 0.70
 rate = -3e-4
+[numerics]
+dt_over_tc = 0.02  # the paper's: the kills below are timed for this many steps
 [output]
 every_phi = 5e-4
 progress_every_s = 0.2
