@@ -7,9 +7,12 @@
 
 #include "src/checkpoint.hpp"
 #include "src/format.hpp"
+#include "src/h5.hpp"
+#include "src/lammps_data.hpp"
 #include "src/phase_plan.hpp"
 #include "src/prepare.hpp"
 #include "src/run_directory.hpp"
+#include "src/snapshots.hpp"
 
 namespace jamdem {
 
@@ -18,16 +21,18 @@ namespace fs = std::filesystem;
 BranchPoint parse_branch_point(const std::string& spec) {
   BranchPoint at;
   const std::size_t colon = spec.rfind(':');
-  const bool with_step = colon != std::string::npos && spec.compare(colon + 1, 5, "step=") == 0;
-  at.run = fs::path(with_step ? spec.substr(0, colon) : spec).lexically_normal();
+  const std::string tail = colon == std::string::npos ? "" : spec.substr(colon + 1);
+  const bool with_step = tail.rfind("step=", 0) == 0, with_snapshot = tail.rfind("snapshot=", 0) == 0;
+  at.run = fs::path(with_step || with_snapshot ? spec.substr(0, colon) : spec).lexically_normal();
   if (at.run.filename().empty()) at.run = at.run.parent_path();  // "runs/x/"
-  if (!with_step) return at;
-  const std::string value = spec.substr(colon + 6);
-  std::int64_t step = -1;
-  const auto [end, error] = std::from_chars(value.data(), value.data() + value.size(), step);
-  if (error != std::errc() || end != value.data() + value.size() || step < 0)
-    throw BranchError("--from " + spec + ": the step '" + value + "' is not a step number; write RUN:step=S");
-  at.step = step;
+  if (!with_step && !with_snapshot) return at;
+  const std::string value = tail.substr(tail.find('=') + 1);
+  std::int64_t number = -1;
+  const auto [end, error] = std::from_chars(value.data(), value.data() + value.size(), number);
+  if (error != std::errc() || end != value.data() + value.size() || number < 0)
+    throw BranchError("--from " + spec + ": '" + value + "' is not a " + (with_step ? "step" : "snapshot") +
+                      " number; write RUN:step=S or RUN:snapshot=K");
+  (with_step ? at.step : at.snapshot) = number;
   return at;
 }
 
@@ -85,6 +90,52 @@ Loaded read_branch_point(const BranchPoint& at) {
                     "\nbranch from one of those, or from RUN alone for its newest");
 }
 
+namespace {
+
+std::vector<double> read_doubles(hid_t file, const char* name, std::size_t count, const std::string& source) {
+  h5::Handle set(h5::check(H5Dopen2(file, name, H5P_DEFAULT), std::string(name) + " of " + source), H5Dclose);
+  h5::Handle space(h5::check(H5Dget_space(set), "dataspace"), H5Sclose);
+  if (static_cast<std::size_t>(H5Sget_simple_extent_npoints(space)) != count)
+    throw BranchError(source + ": its " + name + " does not hold " + std::to_string(count) + " values");
+  std::vector<double> v(count);
+  h5::check(H5Dread(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), "read " + std::string(name));
+  return v;
+}
+
+// Snapshot K of RUN as the atoms of a state (src/lammps_data.hpp).
+LammpsAtoms snapshot_atoms(const BranchPoint& at, const Profile& parent, std::int64_t& step) {
+  const fs::path file = SnapshotWriter::file_of(at.run, *at.snapshot);
+  if (!fs::exists(file)) {
+    std::int64_t count = 0;
+    while (fs::exists(SnapshotWriter::file_of(at.run, count))) ++count;
+    throw BranchError("--from " + at.run.string() + ": it holds no snapshot " + std::to_string(*at.snapshot) +
+                      " (it holds " + (count ? "0 to " + std::to_string(count - 1) : std::string("none")) + ")");
+  }
+  h5::quiet();
+  try {
+    h5::Handle f(h5::check(H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "open " + file.string()), H5Fclose);
+    const std::size_t n = static_cast<std::size_t>(parent.scene.particles);
+    LammpsAtoms atoms;
+    h5::Handle box(h5::check(H5Aopen(f, "box_length", H5P_DEFAULT), "box_length"), H5Aclose);
+    h5::check(H5Aread(box, H5T_NATIVE_DOUBLE, &atoms.box_length), "read box_length");
+    h5::Handle st(h5::check(H5Aopen(f, "step", H5P_DEFAULT), "step"), H5Aclose);
+    h5::check(H5Aread(st, H5T_NATIVE_INT64, &step), "read step");
+    atoms.diameter = read_doubles(f, "diameter", n, file.string());
+    atoms.density.assign(n, parent.scene.material.density);
+    const std::vector<double> x = read_doubles(f, "position", 3 * n, file.string());
+    const std::vector<double> v = read_doubles(f, "nonaffine_velocity", 3 * n, file.string());
+    for (int a = 0; a < 3; ++a) {
+      atoms.position[a].resize(n), atoms.velocity[a].resize(n), atoms.image[a].assign(n, 0);
+      for (std::size_t i = 0; i < n; ++i) atoms.position[a][i] = x[3 * i + a], atoms.velocity[a][i] = v[3 * i + a];
+    }
+    return atoms;
+  } catch (const h5::Error& e) {
+    throw BranchError("--from " + at.run.string() + ": " + file.filename().string() + " is unreadable (" + e.what() + ")");
+  }
+}
+
+}  // namespace
+
 Branch load_branch(const BranchPoint& at, const Profile& child) {
   const std::string from = "--from " + at.run.string();
   const std::string text = parent_profile_text(at);
@@ -95,13 +146,25 @@ Branch load_branch(const BranchPoint& at, const Profile& child) {
     throw BranchError(from + ": the branch's scene differs from the parent's (" + d +
                       "); a branch keeps the parent's particles, so only the rate, phi_end, time step, skin, "
                       "output, snapshot and event keys may change");
-  Loaded point = read_branch_point(at);
+  Loaded point;
+  if (at.snapshot) {
+    std::int64_t step = 0;
+    const LammpsAtoms atoms = snapshot_atoms(at, parent, step);
+    point.file = SnapshotWriter::file_of(at.run, *at.snapshot);
+    point.state = state_of(atoms, parent, point.file.string());  // done, at the snapshot's box, at rest
+    point.state.step = step;
+    point.state.phase_start_step = step;
+  } else {
+    point = read_branch_point(at);
+  }
   Branch b;
   b.parent = fs::absolute(at.run).lexically_normal();
   b.checkpoint = point.file;
-  const CheckpointOrigin origin = checkpoint_origin(point.file);
-  b.revision = origin.revision;
-  b.content_hash = origin.content_hash;
+  if (!at.snapshot) {  // a snapshot carries neither
+    const CheckpointOrigin origin = checkpoint_origin(point.file);
+    b.revision = origin.revision;
+    b.content_hash = origin.content_hash;
+  }
   State& st = point.state;
   if (st.phase != Phase::Compression && st.phase != Phase::Done)
     throw BranchError(from + ": its checkpoint " + point.file.filename().string() + " is in the " +

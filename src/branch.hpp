@@ -30,11 +30,15 @@ struct BranchError : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// "RUN" (its newest intact checkpoint: the final state of a finished run)
-// or "RUN:step=S" (its kept checkpoint of step S).
+// "RUN" (its newest intact checkpoint: the final state of a finished run),
+// "RUN:step=S" (its kept checkpoint of step S) or "RUN:snapshot=K" (its
+// snapshot K: positions, diameters and velocities in the profile's units,
+// so the branch starts from them to rounding, at the snapshot's box, as a
+// new compression; the event detector starts afresh).
 struct BranchPoint {
   std::filesystem::path run;
   std::optional<std::int64_t> step;
+  std::optional<std::int64_t> snapshot;
 };
 BranchPoint parse_branch_point(const std::string& spec);
 

@@ -45,8 +45,8 @@ int main(int argc, char** argv) {
   run->add_flag("--overwrite", overwrite, "replace the output of an existing run directory");
   std::string from;
   run->add_option("--from", from,
-                  "start from another run's state: RUN (its newest checkpoint) or RUN:step=S; without a profile, "
-                  "RUN's own profile (with --set)");
+                  "start from another run's state: RUN (its newest checkpoint), RUN:step=S or RUN:snapshot=K; "
+                  "without a profile, RUN's own profile (with --set)");
 
   std::string run_dir;
   CLI::App* resume = app.add_subcommand("resume", "continue a stopped run from its newest intact checkpoint");

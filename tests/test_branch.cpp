@@ -8,12 +8,14 @@
 
 #include <cmath>
 #include <cstring>
+#include <tuple>
 
 #include "src/branch.hpp"
 #include "src/checkpoint.hpp"
 #include "src/h5.hpp"
 #include "src/run.hpp"
 #include "src/run_directory.hpp"
+#include "src/snapshots.hpp"
 #include "tests/run_binary.hpp"
 #include "tests/support.hpp"
 
@@ -117,6 +119,35 @@ TEST_F(Branching, AtAnotherRateANewCompressionStartsAtTheBranchPointAndSaysWhere
   std::int64_t recorded = -1;
   H5Aread(attr, H5T_NATIVE_INT64, &recorded);
   EXPECT_EQ(recorded, step);
+}
+
+TEST_F(Branching, FromASnapshotTheCompressionStartsAtItsParticlesAndBox) {
+  const fs::path snapshot = SnapshotWriter::file_of(parent, 2);
+  ASSERT_TRUE(fs::exists(snapshot));
+  h5::Handle file(H5Fopen(snapshot.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
+  double L = 0, phi = 0;
+  std::int64_t step = 0;
+  for (auto [name, type, to] : {std::tuple{"box_length", H5T_NATIVE_DOUBLE, static_cast<void*>(&L)},
+                                std::tuple{"phi", H5T_NATIVE_DOUBLE, static_cast<void*>(&phi)},
+                                std::tuple{"step", H5T_NATIVE_INT64, static_cast<void*>(&step)}}) {
+    h5::Handle a(H5Aopen(file, name, H5P_DEFAULT), H5Aclose);
+    H5Aread(a, type, to);
+  }
+  std::vector<double> x(3 * 300);
+  h5::Handle set(H5Dopen2(file, "position", H5P_DEFAULT), H5Dclose);
+  H5Dread(set, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, x.data());
+
+  Branch b = load_branch(parse_branch_point(parent.string() + ":snapshot=2"), parent_profile);
+  EXPECT_FALSE(b.continues_clock);
+  EXPECT_EQ(b.step, step);
+  EXPECT_NEAR(b.phi, phi, 1e-12);
+  const Particles& p = b.state.particles;
+  for (std::size_t i = 0; i < 300; ++i) EXPECT_NEAR(L * p.sx[i], x[3 * i], 1e-15 * L) << i;  // id order
+  start_branch(parent_profile, std::move(b), dir / "from-snapshot", false);
+  const auto s = read_datasets(dir / "from-snapshot" / "series.h5");
+  EXPECT_NEAR(doubles(s.at("phi")).front(), phi, 1e-12);  // its first row is the snapshot's state
+  EXPECT_NE(refusal(parent.string() + ":snapshot=999", parent_profile).find("holds no snapshot 999 (it holds 0 to"),
+            std::string::npos);
 }
 
 TEST_F(Branching, BadBranchPointsAreRefusedNamingTheProblem) {
