@@ -55,6 +55,14 @@ struct Particles {
     for (std::size_t i = 0; i < n; ++i) id[i] = static_cast<std::uint32_t>(i);
   }
 
+  // The same velocities at another time step: a step's displacement is
+  // v dt / L, so each scales by dt_new / dt_old.
+  void carry_velocities(double dt_old, double dt_new) {
+    const double ratio = dt_new / dt_old;
+    for (auto* ds : {&dsx, &dsy, &dsz})
+      for (double& u : *ds) u *= ratio;
+  }
+
   // Reorder every array: new[i] = old[order[i]].
   void permute(const std::vector<std::uint32_t>& order) {
     AlignedVector<double> tmp(order.size());

@@ -47,9 +47,7 @@ State prepared_state(const Profile& profile, double phi_target, const fs::path& 
   const std::string stored = checkpoint_profile(state_file);
   State prepared = read_checkpoint(state_file, stored);
   const double stored_dt = parse_profile(stored, state_file.string()).dt();
-  const double dt_ratio = profile.dt() / stored_dt;
-  for (auto* a : {&prepared.particles.dsx, &prepared.particles.dsy, &prepared.particles.dsz})
-    for (double& v : *a) v *= dt_ratio;
+  prepared.particles.carry_velocities(stored_dt, profile.dt());
   // Keep the state's time and box: the phase restarts at its current L.
   prepared.phase_start_box = prepared.box_length(stored_dt);
   prepared.phase_start_step = prepared.step;

@@ -47,24 +47,12 @@ std::string parent_profile_text(const BranchPoint& at) {
   return s.str();
 }
 
-namespace {
-
-// The scene keys in which two profiles differ, as "key a -> b, ...".
-std::string scene_differences(const Profile& parent, const Profile& child) {
-  const auto a = profile_values(parent.resolved), b = profile_values(child.resolved);
-  std::string out;
-  for (const auto& [key, value] : a) {
-    if (key.rfind("scene.", 0) != 0 && key.rfind("contact.", 0) != 0) continue;
-    const auto it = b.find(key);
-    if (it == b.end() || it->second != value) out += (out.empty() ? "" : ", ") + key + " " + value + " -> " + it->second;
-  }
-  return out;
-}
-
-}  // namespace
 
 Loaded read_branch_point(const BranchPoint& at) {
   const std::string from = "--from " + at.run.string();
+  if (at.snapshot)
+    throw BranchError(from + ":snapshot=" + std::to_string(*at.snapshot) +
+                      " names a snapshot, and only a checkpoint holds a whole state; name RUN or RUN:step=S");
   const std::string profile_text = parent_profile_text(at);
   const std::vector<fs::path> kept = list_checkpoints(at.run);
   if (kept.empty()) throw BranchError(from + ": it holds no checkpoint to branch from");
@@ -142,7 +130,7 @@ Branch load_branch(const BranchPoint& at, const Profile& child) {
   if (RunDirectory::locked(at.run))
     throw BranchError(from + ": a jamdem process is writing that run now; branch once it has stopped or finished");
   const Profile parent = parse_profile(text, (at.run / "profile.toml").string());
-  if (const std::string d = scene_differences(parent, child); !d.empty())
+  if (const std::string d = profile_differences(parent.resolved, child.resolved, {"scene", "contact"}); !d.empty())
     throw BranchError(from + ": the branch's scene differs from the parent's (" + d +
                       "); a branch keeps the parent's particles, so only the rate, phi_end, time step, skin, "
                       "output, snapshot and event keys may change");
@@ -180,13 +168,14 @@ Branch load_branch(const BranchPoint& at, const Profile& child) {
     throw BranchError(from + ": the branch point is at phi = " + format("%.6f", b.phi) + ", and protocol.phi_end = " +
                       format("%.6f", pr.phi_end) + " cannot be reached from there at a " +
                       (pr.rate < 0 ? "compressing" : "decompressing") + " rate; set phi_end beyond the branch point");
-  b.continues_clock = pr.rate == parent.protocol.rate && st.strain_rate == pr.rate && child.dt() == parent_dt;
+  b.continues_clock = st.strain_rate == pr.rate && child.dt() == parent_dt;
   if (b.continues_clock) {
-    // The parent's compression goes on: the same phase start, a new end.
-    st.phase_steps = steps_between(parent.protocol.phi_start, pr.phi_end, pr.rate, child.dt());
+    // The parent's compression goes on: the same phase start, its end moved
+    // from the parent's phi_end to the branch's (by nothing when they agree,
+    // so an unchanged profile continues the parent to the bit).
+    st.phase_steps += steps_between(parent.protocol.phi_end, pr.phi_end, pr.rate, child.dt());
   } else {
-    for (auto* ds : {&st.particles.dsx, &st.particles.dsy, &st.particles.dsz})
-      for (double& u : *ds) u *= child.dt() / parent_dt;  // the same velocities at the new dt
+    st.particles.carry_velocities(parent_dt, child.dt());
     st.phase_start_box = L;
     st.phase_start_step = st.step;
     st.strain_rate = pr.rate;

@@ -36,17 +36,6 @@ void write_durably(const fs::path& file, const std::string& text) {
   publish(tmp, file);
 }
 
-std::string differing_keys(const std::string& before, const std::string& after) {
-  const auto a = profile_values(before), b = profile_values(after);
-  std::string out;
-  for (const auto& [key, value] : b) {
-    const auto it = a.find(key);
-    if (it == a.end() || it->second != value)
-      out += (out.empty() ? "" : ", ") + key + " " + (it == a.end() ? "?" : it->second) + " -> " + value;
-  }
-  return out.empty() ? "the profile text" : out;
-}
-
 std::string campaign_toml(const Campaign& c) {
   toml::array runs;
   for (std::size_t i = 0; i < c.runs.size(); ++i) {
@@ -126,7 +115,10 @@ Campaign open_campaign(const Plan& plan, const fs::path& dir, bool add) {
       // The stored profile under today's defaults: a key added to jamdem
       // since the campaign began changes no run.
       const std::string stored = parse_profile(it->profile, it->name).resolved;
-      if (stored != w.profile) changed += "\n  " + w.name + ": " + differing_keys(stored, w.profile);
+      if (stored != w.profile) {
+        const std::string keys = profile_differences(stored, w.profile);
+        changed += "\n  " + w.name + ": " + (keys.empty() ? "the profile text" : keys);
+      }
     }
     const std::string fix = "; nothing was changed. Keep the plan as it was, or start the new plan in another --out";
     if (!changed.empty() || !missing.empty())

@@ -67,10 +67,7 @@ double Engine::largest_moved2(int team, int parity) const {
 
 void Engine::change_dt(double dt) {
   if (dt == dt_) return;
-  const double ratio = dt / dt_;
-  Particles& p = state_.particles;
-  for (auto* ds : {&p.dsx, &p.dsy, &p.dsz})
-    for (double& u : *ds) u *= ratio;
+  state_.particles.carry_velocities(dt_, dt);
   dt_ = dt;
   republish_ = true;
 }

@@ -1,5 +1,6 @@
 #include "src/profile.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -377,6 +378,21 @@ std::map<std::string, std::string> profile_values(const std::string& resolved) {
         value.visit([&](const auto& x) { v << x; });
         out[std::string(section.str()) + "." + std::string(key.str())] = v.str();
       }
+  return out;
+}
+
+std::string profile_differences(const std::string& before, const std::string& after,
+                                const std::vector<std::string>& sections) {
+  const auto a = profile_values(before), b = profile_values(after);
+  std::string out;
+  for (const auto& [key, value] : b) {
+    const bool wanted = sections.empty() || std::any_of(sections.begin(), sections.end(), [&](const std::string& s) {
+                          return key.rfind(s + ".", 0) == 0;
+                        });
+    const auto it = a.find(key);
+    if (wanted && (it == a.end() || it->second != value))
+      out += (out.empty() ? "" : ", ") + key + " " + (it == a.end() ? "?" : it->second) + " -> " + value;
+  }
   return out;
 }
 

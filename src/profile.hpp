@@ -100,6 +100,12 @@ std::string unknown_key_message(const std::string& path);
 // text, for saying which keys two profiles differ in.
 std::map<std::string, std::string> profile_values(const std::string& resolved);
 
+// The keys whose values differ from `before` to `after` (resolved profiles),
+// as "key old -> new, ..." ("?" for a key `before` lacks); only keys of
+// `sections` ("scene", ...) when given; empty when none differ.
+std::string profile_differences(const std::string& before, const std::string& after,
+                                const std::vector<std::string>& sections = {});
+
 // Markdown table of every key (for the README).
 std::string profile_reference();
 

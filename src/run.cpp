@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <iostream>
+#include <optional>
 
 #include "revision.hpp"
 #include "src/analysis.hpp"
@@ -89,23 +90,29 @@ RunResult summarize(RunDirectory& run, const RunResult& r) {
   return r;
 }
 
-}  // namespace
+// A new run directory's series and driver, from `st` on (entering `first`
+// when given), then its summary.
+RunResult drive_new(RunDirectory& run, const Profile& profile, State& st, const SeriesAttributes& attrs,
+                    const RunOptions& options, std::optional<Phase> first) {
+  RunResult r;
+  {
+    SeriesWriter series((run.path() / "series.h5").string(), attrs);
+    Driver driver(profile, run, st, series, options);
+    if (first) driver.enter(*first);
+    driver.checkpoint();  // so that a run killed at once can still be resumed
+    r = driver.run();
+  }
+  return summarize(run, r);
+}
 
+}  // namespace
 
 RunResult start_run(const Profile& profile, const fs::path& out, bool overwrite, const RunOptions& options) {
   RunDirectory run(out, overwrite ? RunDirectory::Mode::Overwrite : RunDirectory::Mode::Create);
   run.write_profile(profile.resolved);
   State st = prepare(profile);
   log_start(run, profile, st, "new run");
-  RunResult r;
-  {
-    SeriesWriter series((out / "series.h5").string(), attributes(profile, st));
-    Driver driver(profile, run, st, series, options);
-    driver.enter(Phase::Mix);
-    driver.checkpoint();  // so that a run killed at once can still be resumed
-    r = driver.run();
-  }
-  return summarize(run, r);
+  return drive_new(run, profile, st, attributes(profile, st), options, Phase::Mix);
 }
 
 RunResult start_branch(const Profile& profile, Branch from, const fs::path& out, bool overwrite,
@@ -128,14 +135,7 @@ RunResult start_branch(const Profile& profile, Branch from, const fs::path& out,
   a.integers["branch_step"] = from.step;
   a.integers["branch_content_hash"] = from.content_hash;
   a.numbers["branch_phi"] = from.phi;
-  RunResult r;
-  {
-    SeriesWriter series((out / "series.h5").string(), a);
-    Driver driver(profile, run, st, series, options);
-    driver.checkpoint();
-    r = driver.run();
-  }
-  return summarize(run, r);
+  return drive_new(run, profile, st, a, options, std::nullopt);
 }
 
 void export_lammps(const BranchPoint& at, const fs::path& data) {

@@ -119,6 +119,16 @@ TEST_F(Branching, AtAnotherRateANewCompressionStartsAtTheBranchPointAndSaysWhere
   std::int64_t recorded = -1;
   H5Aread(attr, H5T_NATIVE_INT64, &recorded);
   EXPECT_EQ(recorded, step);
+
+  // A branch of that branch at its rate and dt goes on with its clock, which
+  // began at the first branch point (not at the profile's phi_start), and
+  // ends where its own phi_end says.
+  const Profile further = parse_profile(kParent, "<child>", {"protocol.rate=-1e-3", "protocol.phi_end=0.68"});
+  Branch again = load_branch(parse_branch_point((dir / "faster").string()), further);
+  EXPECT_TRUE(again.continues_clock);
+  start_branch(further, std::move(again), dir / "further", false);
+  const std::vector<double> q = doubles(read_datasets(dir / "further" / "series.h5").at("phi"));
+  EXPECT_NEAR(q.back(), 0.68, 2e-3 * further.dt() * 0.68);
 }
 
 TEST_F(Branching, FromASnapshotTheCompressionStartsAtItsParticlesAndBox) {
