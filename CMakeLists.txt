@@ -68,6 +68,7 @@ set(JAMDEM_KERNEL_SOURCES
   kernels/dispatch.cpp)
 set(JAMDEM_CORE_SOURCES
   src/material.cpp
+  src/legs.cpp
   src/profile.cpp
   src/prepare.cpp
   src/engine.cpp

@@ -164,11 +164,14 @@ Branch load_branch(const BranchPoint& at, const Profile& child) {
   b.phi = solid_volume(st.particles) / (L * L * L);
 
   const Protocol& pr = child.protocol;
-  if ((pr.rate < 0) != (pr.phi_end > b.phi))
+  // One leg to phi_end at a signed rate: the rate says the direction. Legs
+  // take theirs from their targets (src/legs.hpp).
+  const bool one_leg = !child.protocol.legs_given && !parent.protocol.legs_given;
+  if (!child.protocol.legs_given && (pr.rate < 0) != (pr.phi_end > b.phi))
     throw BranchError(from + ": the branch point is at phi = " + format("%.6f", b.phi) + ", and protocol.phi_end = " +
                       format("%.6f", pr.phi_end) + " cannot be reached from there at a " +
                       (pr.rate < 0 ? "compressing" : "decompressing") + " rate; set phi_end beyond the branch point");
-  b.continues_clock = st.strain_rate == pr.rate && child.dt() == parent_dt;
+  b.continues_clock = one_leg && st.strain_rate == pr.rate && child.dt() == parent_dt;
   if (b.continues_clock) {
     // The parent's compression goes on: the same phase start, its end moved
     // from the parent's phi_end to the branch's (by nothing when they agree,
@@ -176,14 +179,18 @@ Branch load_branch(const BranchPoint& at, const Profile& child) {
     st.phase_steps += steps_between(parent.protocol.phi_end, pr.phi_end, pr.rate, child.dt());
   } else {
     st.particles.carry_velocities(parent_dt, child.dt());
-    st.phase_start_box = L;
-    st.phase_start_step = st.step;
-    st.strain_rate = pr.rate;
-    st.phase_steps = steps_between(b.phi, pr.phi_end, pr.rate, child.dt());
+    const PhasePlan first = leg_plan(child, 0, b.phi);
+    st.phase_start_box = st.legs_start_box = L;
+    st.phase_start_step = st.legs_start_step = st.series.next_output_step = st.step;
+    st.strain_rate = first.rate;
+    st.phase_steps = first.steps;
+    st.leg = 0;
   }
   if (st.step >= st.phase_start_step + st.phase_steps)
-    throw BranchError(from + ": the parent is already past protocol.phi_end = " + format("%.6f", pr.phi_end) +
-                      " at its step " + std::to_string(st.step) + "; set phi_end beyond the branch point");
+    throw BranchError(from + ": the parent is already at or past " +
+                      (child.protocol.legs_given ? "the first leg's target" : "protocol.phi_end = " + format("%.6f", pr.phi_end)) +
+                      " at its step " + std::to_string(st.step) + " (phi = " + format("%.6f", b.phi) +
+                      "); give a target beyond the branch point");
   st.phase = Phase::Compression;
   // The branch's own files start empty; what the detectors remember goes on.
   st.series.rows = 0;

@@ -19,7 +19,10 @@ namespace {
 // The checkpoint format's version: raise it with every change to what a
 // checkpoint holds or how (README, "Long campaigns": the promise). 5: the
 // attribute is format_version (it was format, 1 to 4), and the revision.
-constexpr std::int64_t kFormatVersion = 5;
+// 6: the protocol's legs (leg, legs_start_step, legs_start_box,
+// series_next_output_step); a version 5 checkpoint is read as one leg.
+constexpr std::int64_t kFormatVersion = 6;
+constexpr std::int64_t kOldestReadable = 5;
 
 // FNV-1a, 64 bit, over everything a checkpoint holds.
 struct Hash {
@@ -75,39 +78,45 @@ Columns columns_of(const State& st) {
 }
 
 // The scalars of a State: the one table that writing, hashing and reading
-// walk, f(name, member) in a fixed order (the hash's). Members are
+// walk, f(name, member, since) in a fixed order (the hash's), `since` the
+// format version that added it (a checkpoint of an older version has
+// neither the attribute nor its part of the hash). Members are
 // std::int64_t, bool or Phase (stored as int64 attributes) or double.
 template <class S, class F>
 void for_each_scalar(S& st, F&& f) {
   auto& e = st.events;
-  f("step", st.step);
-  f("phase", st.phase);
-  f("phase_start_step", st.phase_start_step);
-  f("phase_steps", st.phase_steps);
-  f("series_rows", st.series.rows);
-  f("series_has_previous", st.series.has_previous);
-  f("events_jammed", e.jammed);
-  f("events_active", e.active);
-  f("events_baseline_rows", e.baseline_rows);
-  f("events_count", e.events);
-  f("event_start_step", e.current.start_step);
-  f("event_snapshot_before", e.current.snapshot_before);
-  f("snapshots_count", st.snapshots.count);
-  f("snapshots_previous_step", st.snapshots.previous_step);
-  f("phase_start_box", st.phase_start_box);
-  f("strain_rate", st.strain_rate);
-  f("series_next_output_phi", st.series.next_output_phi);
-  f("series_previous_pressure", st.series.previous_pressure);
-  f("series_previous_box_length", st.series.previous_box_length);
-  f("series_previous_energy_ratio", st.series.previous_energy_ratio);
-  f("events_log_baseline", e.log_baseline);
-  f("event_phi_start", e.current.phi_start);
-  f("event_peak_energy_ratio", e.current.peak_energy_ratio);
-  f("event_pressure_before", e.current.pressure_before);
-  f("event_coordination_before", e.current.coordination_before);
-  f("event_pressure_after", e.current.pressure_after);
-  f("event_coordination_after", e.current.coordination_after);
-  f("snapshots_next_phi", st.snapshots.next_phi);
+  f("step", st.step, 5);
+  f("phase", st.phase, 5);
+  f("phase_start_step", st.phase_start_step, 5);
+  f("phase_steps", st.phase_steps, 5);
+  f("series_rows", st.series.rows, 5);
+  f("series_has_previous", st.series.has_previous, 5);
+  f("events_jammed", e.jammed, 5);
+  f("events_active", e.active, 5);
+  f("events_baseline_rows", e.baseline_rows, 5);
+  f("events_count", e.events, 5);
+  f("event_start_step", e.current.start_step, 5);
+  f("event_snapshot_before", e.current.snapshot_before, 5);
+  f("snapshots_count", st.snapshots.count, 5);
+  f("snapshots_previous_step", st.snapshots.previous_step, 5);
+  f("phase_start_box", st.phase_start_box, 5);
+  f("strain_rate", st.strain_rate, 5);
+  f("series_next_output_phi", st.series.next_output_phi, 5);
+  f("series_previous_pressure", st.series.previous_pressure, 5);
+  f("series_previous_box_length", st.series.previous_box_length, 5);
+  f("series_previous_energy_ratio", st.series.previous_energy_ratio, 5);
+  f("events_log_baseline", e.log_baseline, 5);
+  f("event_phi_start", e.current.phi_start, 5);
+  f("event_peak_energy_ratio", e.current.peak_energy_ratio, 5);
+  f("event_pressure_before", e.current.pressure_before, 5);
+  f("event_coordination_before", e.current.coordination_before, 5);
+  f("event_pressure_after", e.current.pressure_after, 5);
+  f("event_coordination_after", e.current.coordination_after, 5);
+  f("snapshots_next_phi", st.snapshots.next_phi, 5);
+  f("leg", st.leg, 6);
+  f("legs_start_step", st.legs_start_step, 6);
+  f("legs_start_box", st.legs_start_box, 6);
+  f("series_next_output_step", st.series.next_output_step, 6);
 }
 
 // A scalar as its attribute holds it.
@@ -120,12 +129,14 @@ auto stored(const T& v) {
 }
 
 std::uint64_t content_hash(const State& st, const Columns& c, const std::array<std::uint64_t, 4>& rng,
-                           const std::string& profile) {
+                           const std::string& profile, std::int64_t version) {
   Hash h;
   for (const auto& v : c.reals) h.add(v.data(), v.size() * sizeof(double));
   for (const auto& v : c.images) h.add(v.data(), v.size() * sizeof(std::int32_t));
   for (const auto& [name, v] : memory_arrays(st)) h.add(v->data(), v->size() * sizeof(double));
-  for_each_scalar(st, [&](const char*, const auto& v) { h.add(stored(v)); });
+  for_each_scalar(st, [&](const char*, const auto& v, std::int64_t since) {
+    if (since <= version) h.add(stored(v));
+  });
   h.add(rng.data(), sizeof rng);
   h.add(profile.data(), profile.size());
   return h.value;
@@ -230,13 +241,13 @@ fs::path write_checkpoint(const fs::path& run, const State& st, const std::strin
     for (const auto& [name, v] : memory_arrays(st)) write_dataset(file, name, H5T_NATIVE_DOUBLE, v->size(), v->data());
     h5::write_attribute(file, "format_version", kFormatVersion);
     h5::write_attribute(file, "particles", static_cast<std::int64_t>(n));
-    for_each_scalar(st, [&](const char* k, const auto& v) { h5::write_attribute(file, k, stored(v)); });
+    for_each_scalar(st, [&](const char* k, const auto& v, std::int64_t) { h5::write_attribute(file, k, stored(v)); });
     h5::write_attribute(file, "profile", profile);
     // For readers (bench/compare-lammps) and for a refusal's message: not
     // part of the state, not hashed.
     h5::write_attribute(file, "box_length", st.box_length(phase_dt(parse_profile(profile, "<checkpoint>"), st.phase)));
     h5::write_attribute(file, "revision", std::string(kRevision));
-    h5::write_attribute(file, "content_hash", static_cast<std::int64_t>(content_hash(st, c, rng, profile)));
+    h5::write_attribute(file, "content_hash", static_cast<std::int64_t>(content_hash(st, c, rng, profile, kFormatVersion)));
     h5::check(H5Fflush(file, H5F_SCOPE_GLOBAL), "flush " + tmp.string());
     h5::check(H5Fclose(file.release()), "close " + tmp.string());
     publish(tmp, final_path);
@@ -257,11 +268,11 @@ State read_checkpoint(const fs::path& file_path, const std::string& profile) {
   try {
     h5::Handle file(h5::check(H5Fopen(file_path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "open"), H5Fclose);
     const std::int64_t version = format_version(file);
-    if (version != kFormatVersion) {
+    if (version < kOldestReadable || version > kFormatVersion) {
       const std::string by = H5Aexists(file, "revision") > 0 ? " by jamdem " + read_text_attribute(file, "revision") : "";
       throw CheckpointError("written" + by + " in checkpoint format version " + std::to_string(version) +
-                            "; this jamdem reads version " + std::to_string(kFormatVersion) +
-                            " only: finish the run with the jamdem that wrote it, or start it again with "
+                            "; this jamdem reads versions " + std::to_string(kOldestReadable) + " to " +
+                            std::to_string(kFormatVersion) + " only: finish the run with the jamdem that wrote it, or start it again with "
                             "`jamdem run --overwrite`");
     }
     const std::string stored_profile = read_text_attribute(file, "profile");
@@ -290,16 +301,21 @@ State read_checkpoint(const fs::path& file_path, const std::string& profile) {
     const auto rng = read_dataset<std::uint64_t>(file, "rng", H5T_NATIVE_UINT64, 4);
     for (const auto& [name, v] : memory_arrays(st)) *v = read_dataset<double>(file, name, H5T_NATIVE_DOUBLE, n, true);
     st.rng.set_state({rng[0], rng[1], rng[2], rng[3]});
-    for_each_scalar(st, [&](const char* k, auto& v) {
+    for_each_scalar(st, [&](const char* k, auto& v, std::int64_t since) {
       using T = std::remove_reference_t<decltype(v)>;
+      if (since > version) return;
       if constexpr (std::is_same_v<T, double>)
         v = read_attribute<double>(file, k, H5T_NATIVE_DOUBLE);
       else
         v = static_cast<T>(read_attribute<std::int64_t>(file, k, H5T_NATIVE_INT64));
     });
     const auto hash = static_cast<std::uint64_t>(read_attribute<std::int64_t>(file, "content_hash", H5T_NATIVE_INT64));
-    if (hash != content_hash(st, columns_of(st), st.rng.state(), profile))
+    if (hash != content_hash(st, columns_of(st), st.rng.state(), profile, version))
       throw CheckpointError("its content hash does not match (the file is corrupted)");
+    if (version < 6) {  // one leg, begun where the compression phase began
+      st.legs_start_step = st.phase_start_step;
+      st.legs_start_box = st.phase_start_box;
+    }
     return st;
   } catch (const h5::Error& e) {
     throw CheckpointError(std::string("unreadable: ") + e.what() + " (truncated or corrupted)");

@@ -36,7 +36,7 @@ class Driver::Impl {
       : profile_(profile), run_(run), st_(st), series_(series), engine_(profile, st), phases_(phase_plan(profile)),
         snapshots_(run.path(), st.snapshots.count), dt_(phase_dt(profile, st.phase)), solid_(solid_volume(st.particles)),
         adapt_threads_(options.adapt_threads), tuner_(omp_get_max_threads()) {
-    for (const PhasePlan& ph : phases_) total_steps_ += ph.steps;
+    total_steps_ = protocol_steps(profile);
   }
 
   void enter(Phase phase) { enter(phases_[static_cast<std::size_t>(phase)]); }
@@ -50,13 +50,29 @@ class Driver::Impl {
     st_.strain_rate = ph.rate;
     st_.phase_steps = ph.steps;
     if (phase == Phase::Compression) {
-      st_.series.next_output_phi = next_level(profile_.protocol.phi_start, profile_.output.every_phi);
-      st_.snapshots.next_phi = profile_.protocol.phi_start;
-      st_.snapshots.previous_step = st_.step;
-      const Frame start = frame_of(st_.particles, nullptr);
-      for (int a = 0; a < 3; ++a) st_.snapshots.reference[a] = start.position[a];
+      begin_leg_output();
+      std::string what = describe_legs({leg()});
+      run_.log(format("phase compression, leg %lld of %lld (", static_cast<long long>(st_.leg + 1),
+                      static_cast<long long>(legs())) +
+               what.substr(7, what.size() - 8) +
+               format("): %lld steps from phi = %.4f", static_cast<long long>(ph.steps), phi()));
+    } else {
+      run_.log(format("phase %s: %lld steps from phi = %.4f", phase_name(phase), static_cast<long long>(ph.steps), phi()));
     }
-    run_.log(format("phase %s: %lld steps from phi = %.4f", phase_name(phase), static_cast<long long>(ph.steps), phi()));
+  }
+
+  // The first leg, after the preparation.
+  void enter_first_leg() {
+    st_.leg = 0;
+    enter(Phase::Compression);
+    st_.legs_start_step = st_.phase_start_step;
+    st_.legs_start_box = st_.phase_start_box;
+  }
+
+  // The next leg, from where the last one ended.
+  void enter_next_leg() {
+    ++st_.leg;
+    enter(leg_plan(profile_, st_.leg, phi_exact()));
   }
 
   void checkpoint() {
@@ -80,8 +96,12 @@ class Driver::Impl {
         if ((r.stopped_by = stop_requested())) break;
       }
       if (r.stopped_by) break;
-      if (st_.phase == Phase::Compression)
+      if (st_.phase == Phase::Compression && st_.leg + 1 < legs())
+        enter_next_leg();
+      else if (st_.phase == Phase::Compression)
         st_.phase = Phase::Done;
+      else if (st_.phase == Phase::Relax)
+        enter_first_leg();
       else
         enter(static_cast<Phase>(static_cast<int>(st_.phase) + 1));
     }
@@ -108,19 +128,67 @@ class Driver::Impl {
  private:
   double phi_at(std::int64_t step) const { return solid_ / std::pow(st_.box_length_at(step, dt_), 3); }
   double phi() const { return phi_at(st_.step); }
-  // +1 where the compression raises phi, -1 where a decompression lowers it.
-  double phi_direction() const { return profile_.protocol.rate < 0 ? 1 : -1; }
+  // phi as a row computes it (src/observables.cpp), to the bit.
+  double phi_exact() const {
+    const double L = st_.box_length(dt_);
+    return solid_ / (L * L * L);
+  }
+  std::int64_t legs() const { return static_cast<std::int64_t>(profile_.protocol.legs.size()); }
+  const Leg& leg() const { return profile_.protocol.legs[static_cast<std::size_t>(st_.leg)]; }
+  bool holding() const { return st_.phase == Phase::Compression && st_.strain_rate == 0; }
+  // +1 where the leg raises phi, -1 where it lowers it, 0 in a hold.
+  double phi_direction() const { return st_.strain_rate < 0 ? 1 : st_.strain_rate > 0 ? -1 : 0; }
 
-  // Is a series row due at `step` of the compression phase?
+  // Where the leg's rows and snapshots begin: the phi levels (multiples of
+  // output.every_phi from phi_start, in the leg's direction), or in a hold
+  // the steps; the first leg also sets the snapshots' reference positions.
+  void begin_leg_output() {
+    SnapshotMemory& m = st_.snapshots;
+    st_.series.next_output_step = st_.step;
+    if (st_.leg == 0) {
+      st_.series.next_output_phi = next_level(profile_.protocol.phi_start, profile_.output.every_phi);
+      m.next_phi = profile_.protocol.phi_start;
+      m.previous_step = st_.step;
+      const Frame start = frame_of(st_.particles, nullptr);
+      for (int a = 0; a < 3; ++a) m.reference[a] = start.position[a];
+    } else {
+      const double phi = phi_exact();
+      st_.series.next_output_phi = next_level(phi, profile_.output.every_phi);
+      m.next_phi = phi;  // a snapshot at the leg's first row
+    }
+  }
+
+  // Is a series row due at `step` of the compression phase? At the first
+  // and last step of every leg, at every phi level, and in a hold at steps
+  // spaced evenly in log(time): kHoldRowsPerDecade a decade.
+  static constexpr double kHoldRowsPerDecade = 20;
   bool output_due(std::int64_t step) const {
     if (st_.phase != Phase::Compression) return false;
     const std::int64_t in_phase = step - st_.phase_start_step;
     if (in_phase == 0 || in_phase == st_.phase_steps - 1) return true;
+    if (holding()) return step >= st_.series.next_output_step;
     return phi_direction() * (phi_at(step) - st_.series.next_output_phi) >= 0;
+  }
+  void schedule_next_row() {
+    if (holding()) {
+      const std::int64_t in_phase = last_.step - st_.phase_start_step;
+      const auto later = static_cast<std::int64_t>(
+          std::ceil(static_cast<double>(in_phase) * std::pow(10.0, 1 / kHoldRowsPerDecade)));
+      st_.series.next_output_step = st_.phase_start_step + std::max(in_phase + 1, later);
+    } else {
+      st_.series.next_output_phi = next_level(last_.phi, profile_.output.every_phi);
+    }
+  }
+
+  // A pressure leg ends at the first row where p has crossed its target
+  // (falling to it while phi falls, rising to it while phi rises).
+  bool pressure_reached() const {
+    if (leg().kind != Leg::Kind::Pressure) return false;
+    return phi_direction() < 0 ? last_.pressure <= leg().pressure : last_.pressure >= leg().pressure;
   }
 
   // The first multiple of `every` from phi_start beyond `phi`, in the
-  // direction of the compression (or decompression).
+  // direction of the leg.
   double next_level(double phi, double every) const {
     const double sign = phi_direction();
     const double levels = std::floor(sign * (phi - profile_.protocol.phi_start) / every + 1e-9) + 1;
@@ -144,7 +212,8 @@ class Driver::Impl {
     }
     if (when.events && d.ended)
       d.ended->snapshot_after = snapshots_.write(m, row, st_.particles, "after_event", st_.events.events - 1);
-    if (when.every_phi > 0 && !st_.events.active && (m.count == 0 || phi_direction() * (row.phi - m.next_phi) >= 0)) {
+    if (when.every_phi > 0 && !holding() && !st_.events.active &&
+        (m.count == 0 || phi_direction() * (row.phi - m.next_phi) >= 0)) {
       if (!taken_at(row.step)) snapshots_.write(m, row, st_.particles, "phi", -1);
       m.next_phi = next_level(row.phi, when.every_phi);
     }
@@ -180,18 +249,30 @@ class Driver::Impl {
         last_ = observe(profile_, engine_, st_.series);
         series_.append(last_);
         st_.series.rows = series_.rows();
-        st_.series.next_output_phi = next_level(last_.phi, o.every_phi);
+        schedule_next_row();
         const Frame frame = frame_of(st_.particles, &engine_.velocities());
-        const bool last_row = last_.step == st_.phase_start_step + st_.phase_steps - 1;
-        Detection d = detect_event(st_.events, profile_.events, last_, frame, profile_.scene.mean_diameter, last_row);
+        bool last_row = last_.step == st_.phase_start_step + st_.phase_steps - 1;
+        if (!last_row && pressure_reached()) {
+          run_.log(format("leg %lld: p = %.4g has crossed %.4g at phi = %.5f; the leg ends here",
+                          static_cast<long long>(st_.leg + 1), last_.pressure, leg().pressure, last_.phi));
+          st_.phase_steps = st_.step - st_.phase_start_step;
+          last_row = true;
+        }
+        // A hold has no affine motion (K_a = 0), so no event baseline: its
+        // rows are not fed to the detector. Every leg's last row ends an
+        // event in progress, truncated.
+        Detection d = holding() ? Detection{}
+                                : detect_event(st_.events, profile_.events, last_, frame,
+                                               profile_.scene.mean_diameter, last_row);
         take_snapshots(frame, d);
+        if (d.ended) d.ended->leg = st_.leg;
         if (const std::optional<Event>& event = d.ended) {
           series_.append(*event);
           run_.log(format("event %lld: phi %.5f -> %.5f, peak K %.3g, p %.4g -> %.4g, %lld particles (%.1f%%)%s",
                           static_cast<long long>(st_.events.events), event->phi_start, event->phi_end,
                           event->peak_energy_ratio, event->pressure_before, event->pressure_after,
                           static_cast<long long>(event->participants), 100 * event->participant_fraction,
-                          event->truncated ? ", truncated by the end of the compression" : ""));
+                          event->truncated ? ", truncated by the end of the leg" : ""));
         }
       }
       if (seconds_since(last_flush_) >= o.flush_every_s) {
@@ -238,8 +319,12 @@ class Driver::Impl {
     s.updated = std::chrono::duration_cast<std::chrono::seconds>(std::chrono::system_clock::now().time_since_epoch()).count();
     write_status(run_.path(), s);
     if (!final)
-      run_.log(format("[%s] step %lld  phi %.5f  p %.4g  K %.3g  %.3g particle-steps/s on %d threads  %.1f%%  ETA %s",
-                      s.phase.c_str(), static_cast<long long>(s.step), s.phi, s.pressure, s.energy_ratio,
+      run_.log(format("[%s%s] step %lld  phi %.5f  p %.4g  K %.3g  %.3g particle-steps/s on %d threads  %.1f%%  ETA %s",
+                      s.phase.c_str(),
+                      st_.phase == Phase::Compression && legs() > 1
+                          ? format(" leg %lld/%lld", static_cast<long long>(st_.leg + 1), static_cast<long long>(legs())).c_str()
+                          : "",
+                      static_cast<long long>(s.step), s.phi, s.pressure, s.energy_ratio,
                       s.particle_steps_per_second, omp_get_max_threads(),
                       100.0 * static_cast<double>(s.step) / static_cast<double>(total_steps_),
                       format_duration(s.eta_seconds).c_str()));

@@ -23,9 +23,10 @@ struct Event {
   // Snapshots (src/snapshots.hpp) of the last elastic row before and of the
   // row that ends the event; -1 when snapshots at events are off.
   std::int64_t snapshot_before = -1, snapshot_after = -1;
-  // 1 when the compression ended during the event: it is catalogued at the
+  // 1 when its leg ended during the event: it is catalogued at the leg's
   // last row, its "after" values are those reached by then.
   std::int64_t truncated = 0;
+  std::int64_t leg = 0;  // of the protocol (src/legs.hpp)
 };
 
 // What the detector carries between rows (part of the State: checkpointed).

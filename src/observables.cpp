@@ -23,6 +23,7 @@ Sample observe(const Profile& profile, const Engine& engine, SeriesMemory& memor
   const double L = s.box_length, V = L * L * L;
   s.phi = solid_volume(p) / V;
   s.strain_rate = st.strain_rate;
+  s.leg = st.leg;
 
   double w[6] = {0, 0, 0, 0, 0, 0};
   double ep = 0, ek = 0, mass = 0, overlap_sum = 0, overlap_max = 0;

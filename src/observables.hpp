@@ -31,6 +31,7 @@ struct Sample {
   double bulk_modulus = 0;  // NaN unless K < K0 here and at the previous row
   double overlap_max = 0;   // relative to <d>
   double overlap_mean = 0;  // relative to <d>
+  std::int64_t leg = 0;     // of the protocol (src/legs.hpp)
 };
 
 // The sample of the step just advanced with measure = true. `memory` holds

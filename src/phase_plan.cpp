@@ -13,9 +13,18 @@ double phase_dt(const Profile& p, Phase phase) {
 }
 
 double compression_time(const Profile& p, const State& st, std::int64_t step) {
-  // The compression started at st.phase_start_step: before it, every step
-  // was one of prepare_dt. The second term is exactly 0 when the two agree.
-  return static_cast<double>(step) * p.dt() + static_cast<double>(st.phase_start_step) * (p.prepare_dt() - p.dt());
+  // The legs started at st.legs_start_step: before it, every step was one
+  // of prepare_dt. The second term is exactly 0 when the two agree.
+  return static_cast<double>(step) * p.dt() + static_cast<double>(st.legs_start_step) * (p.prepare_dt() - p.dt());
+}
+
+PhasePlan leg_plan(const Profile& p, std::int64_t leg, double phi) {
+  const Leg& l = p.protocol.legs[static_cast<std::size_t>(leg)];
+  if (l.kind == Leg::Kind::Hold)
+    return {Phase::Compression, 0.0, static_cast<std::int64_t>(std::ceil(l.hold_time * p.contact_time() / p.dt()))};
+  if (l.phi == phi) return {Phase::Compression, 0.0, 0};
+  const double rate = l.phi > phi ? -l.rate : l.rate;
+  return {Phase::Compression, rate, steps_between(phi, l.phi, rate, p.dt())};
 }
 
 std::vector<PhasePlan> phase_plan(const Profile& p) {
@@ -25,13 +34,19 @@ std::vector<PhasePlan> phase_plan(const Profile& p) {
       {Phase::Mix, 0.0, static_cast<std::int64_t>(std::ceil(pr.mix_time * tc / dt))},
       {Phase::FastCompression, pr.prepare_rate, steps_between(pr.phi_prepare, pr.phi_start, pr.prepare_rate, dt)},
       {Phase::Relax, 0.0, static_cast<std::int64_t>(std::ceil(pr.relax_time * tc / dt))},
-      {Phase::Compression, pr.rate, steps_between(pr.phi_start, pr.phi_end, pr.rate, p.dt())},
+      leg_plan(p, 0, pr.phi_start),
   };
 }
 
 std::int64_t protocol_steps(const Profile& profile) {
   std::int64_t steps = 0;
-  for (const PhasePlan& ph : phase_plan(profile)) steps += ph.steps;
+  for (const PhasePlan& ph : phase_plan(profile))
+    if (ph.phase != Phase::Compression) steps += ph.steps;
+  double phi = profile.protocol.phi_start;
+  for (std::size_t k = 0; k < profile.protocol.legs.size(); ++k) {
+    steps += leg_plan(profile, static_cast<std::int64_t>(k), phi).steps;
+    if (profile.protocol.legs[k].kind != Leg::Kind::Hold) phi = profile.protocol.legs[k].phi;
+  }
   return steps;
 }
 

@@ -1,9 +1,9 @@
 #pragma once
 // The protocol's phases and their lengths in steps (SPEC section 5): mixing
 // at a fixed box, the fast compression to phi_start, relaxation, and the
-// compression at the profile's rate. The first three run at the
-// preparation's time step (numerics.prepare_dt_over_tc), the compression at
-// numerics.dt_over_tc.
+// production: the compression phase, one leg after the other
+// (src/legs.hpp). The first three run at the preparation's time step
+// (numerics.prepare_dt_over_tc), the legs at numerics.dt_over_tc.
 #include <cstdint>
 #include <vector>
 
@@ -27,13 +27,19 @@ double phase_dt(const Profile& p, Phase phase);
 
 // The time at `step` of a state in the compression phase (or done), from the
 // start of the preparation: the preparation's steps at its dt, then the
-// compression's. With one dt for both it is step * dt, to the bit.
+// legs'. With one dt for both it is step * dt, to the bit.
 double compression_time(const Profile& p, const State& st, std::int64_t step);
 
-// The protocol's phases, indexed by Phase.
+// The preparation's phases and the first leg's, indexed by Phase.
 std::vector<PhasePlan> phase_plan(const Profile& p);
 
-// Steps of the whole protocol (preparation and compression).
+// Leg `leg` of the production, begun at volume fraction `phi`: its signed
+// rate (negative compresses) and its steps (for a pressure target, the
+// steps to its phi_limit: it may end sooner).
+PhasePlan leg_plan(const Profile& p, std::int64_t leg, double phi);
+
+// Steps of the whole protocol (preparation and legs; a pressure leg counted
+// to its phi_limit, and the legs after it from there).
 std::int64_t protocol_steps(const Profile& profile);
 
 }  // namespace jamdem

@@ -7,6 +7,8 @@
 #include <sstream>
 #include <toml++/toml.h>
 
+#include "src/legs_toml.hpp"
+
 namespace jamdem {
 
 namespace {
@@ -39,9 +41,12 @@ const Key kKeys[] = {
      "strain rate edot_v of the fast compression to phi_start (default: the paper's -1e-3 at t_u = 0.4)"},
     {"protocol.relax_time", Kind::Real, "500.0", "relaxation at fixed box at phi_start, in t_c"},
     {"protocol.phi_start", Kind::Real, "0.60", "volume fraction where the production compression starts"},
-    {"protocol.phi_end", Kind::Real, "0.70", "volume fraction where it ends"},
+    {"protocol.phi_end", Kind::Real, "0.70",
+     "volume fraction where it ends (one leg; with [[protocol.legs]], give each leg its target instead)"},
     {"protocol.rate", Kind::Rate, "\"S\"",
-     "label S, XS, XXS, XXXS, XXXXS (compression), or edot_v as a number (negative compresses)"},
+     "label S, XS, XXS, XXXS, XXXXS (compression), or edot_v as a number (negative compresses); with "
+     "[[protocol.legs]], the magnitude of every leg's rate that gives none"},
+    {"protocol.repeat", Kind::Integer, "1", "run [[protocol.legs]] this many times over (loading cycles)"},
     {"numerics.dt_over_tc", Kind::Real, "0.1",
      "time step as a fraction of t_c of the two smallest spheres (the speed-accuracy ensembles' choice; the paper's is 0.02)"},
     {"numerics.prepare_dt_over_tc", Kind::Real, "",
@@ -132,6 +137,7 @@ void check_keys(const toml::table& t, const std::string& source) {
       throw ProfileError(source + ": '" + name + "' must be a section [" + name + "], not a value");
     for (const auto& [key, value] : *node.as_table()) {
       const std::string path = name + "." + std::string(key.str());
+      if (path == "protocol.legs") continue;  // [[protocol.legs]]: parse_legs checks them
       const Key* spec = find_key(path);
       if (!spec)
         throw ProfileError(source + ": unknown key '" + path + "'; the keys of [" + name +
@@ -162,10 +168,14 @@ void apply_override(toml::table& t, const std::string& assignment) {
   }
 }
 
+// With [[protocol.legs]], protocol.phi_end has no default: the legs say
+// where the protocol goes.
 void fill_defaults(toml::table& t) {
+  const bool legs = t.at_path("protocol.legs").node() != nullptr;
   for (const Key& k : kKeys) {
     if (!*k.fallback) continue;
     const std::string p = k.path;
+    if (legs && p == "protocol.phi_end") continue;
     const std::string section = p.substr(0, p.find('.')), key = p.substr(p.find('.') + 1);
     if (!t.contains(section)) t.insert(section, toml::table{});
     toml::table* sec = t[section].as_table();
@@ -218,6 +228,9 @@ Profile parse_profile(const std::string& text, const std::string& source,
   check_keys(t, source);
   for (const auto& o : overrides) apply_override(t, o);
   check_keys(t, source + " with --set");
+  if (t.at_path("protocol.legs") && t.at_path("protocol.phi_end"))
+    throw ProfileError(source + ": 'protocol.phi_end' gives the end of a single leg; with [[protocol.legs]] give "
+                       "each leg its target (phi, pressure or hold) and leave phi_end out");
   fill_defaults(t);
 
   const Checker check{source};
@@ -278,11 +291,11 @@ Profile parse_profile(const std::string& text, const std::string& source,
     return r;
   };
   Protocol& pr = p.protocol;
+  const bool legs = t.at_path("protocol.legs").node() != nullptr;
   for (const char* key : {"protocol.phi_prepare", "protocol.phi_start", "protocol.phi_end"})
-    check.require(number(t, key) > 0 && number(t, key) < 1, key, "must lie strictly between 0 and 1");
+    if (t.at_path(key)) check.require(number(t, key) > 0 && number(t, key) < 1, key, "must lie strictly between 0 and 1");
   pr.phi_prepare = number(t, "protocol.phi_prepare");
   pr.phi_start = number(t, "protocol.phi_start");
-  pr.phi_end = number(t, "protocol.phi_end");
   check.require(pr.phi_prepare <= pr.phi_start, "protocol.phi_prepare",
                 "must not exceed protocol.phi_start (preparation compresses from it to phi_start)");
   pr.mix_time = number(t, "protocol.mix_time");
@@ -290,10 +303,33 @@ Profile parse_profile(const std::string& text, const std::string& source,
   pr.relax_time = number(t, "protocol.relax_time");
   check.require(pr.relax_time >= 0, "protocol.relax_time", "must be zero or positive");
   pr.rate = read_rate("protocol.rate", &pr.rate_label);
-  check.require(pr.phi_end != pr.phi_start, "protocol.phi_end", "must differ from protocol.phi_start");
-  check.require((pr.rate < 0) == (pr.phi_end > pr.phi_start), "protocol.phi_end",
-                pr.rate < 0 ? "must exceed protocol.phi_start: a negative rate compresses"
-                            : "must be below protocol.phi_start: a positive rate decompresses");
+  pr.repeat = t.at_path("protocol.repeat").value<std::int64_t>().value();
+  check.require(pr.repeat >= 1, "protocol.repeat", "must be at least 1");
+  check.require(legs || pr.repeat == 1, "protocol.repeat",
+                "repeats [[protocol.legs]]: give the legs of one cycle (for example phi = 0.70, then phi = 0.62)");
+  if (!legs) {
+    pr.phi_end = number(t, "protocol.phi_end");
+    check.require(pr.phi_end != pr.phi_start, "protocol.phi_end", "must differ from protocol.phi_start");
+    check.require((pr.rate < 0) == (pr.phi_end > pr.phi_start), "protocol.phi_end",
+                  pr.rate < 0 ? "must exceed protocol.phi_start: a negative rate compresses"
+                              : "must be below protocol.phi_start: a positive rate decompresses");
+  }
+  {
+    LegDefaults d{pr.phi_start, pr.phi_end, std::abs(pr.rate), pr.rate_label, pr.repeat};
+    const toml::table& protocol = *t["protocol"].as_table();
+    pr.legs = parse_legs(protocol, d, source, [&](const toml::node& n, const std::string& path) {
+      if (n.is_string()) {
+        try {
+          return rate_from_label(n.value<std::string>().value(), tu);
+        } catch (const ProfileError& e) {
+          throw ProfileError(source + ": '" + path + "': " + e.what());
+        }
+      }
+      return n.value<double>().value();
+    });
+    pr.legs_given = legs;
+    if (legs) pr.phi_end = final_phi(pr.legs, pr.phi_start);
+  }
   if (t.at_path("protocol.prepare_rate")) {
     pr.prepare_rate = read_rate("protocol.prepare_rate", nullptr);
     check.require(pr.prepare_rate < 0, "protocol.prepare_rate", "must be negative (it compresses)");

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "src/legs.hpp"
 #include "src/material.hpp"
 
 namespace jamdem {
@@ -34,9 +35,14 @@ struct Protocol {
   double prepare_rate = 0;  // edot_v of the fast compression to phi_start (< 0)
   double relax_time = 0;    // at fixed box at phi_start, in units of t_c
   double phi_start = 0;
+  // Where the production ends: protocol.phi_end, or with [[protocol.legs]]
+  // the target (or limit) of the last leg that moves the box.
   double phi_end = 0;
   double rate = 0;          // edot_v of the production run, profile time units
   std::string rate_label;   // "S" ... "XXXXS", or empty for a number
+  std::int64_t repeat = 1;  // of the legs as given
+  std::vector<Leg> legs;    // the production, expanded: at least one
+  bool legs_given = false;  // as [[protocol.legs]] (else one leg, to phi_end at rate)
 };
 
 struct Numerics {

@@ -53,12 +53,15 @@ SeriesAttributes attributes(const Profile& p, const State& st) {
                {"prepare_dt", p.prepare_dt()},
                {"K0", p.output.elastic_K0},
                {"rate", p.protocol.rate}};
-  a.integers = {{"particles", s.particles}, {"seed", static_cast<std::int64_t>(s.seed)}};
+  a.integers = {{"particles", s.particles},
+                {"seed", static_cast<std::int64_t>(s.seed)},
+                {"legs", static_cast<std::int64_t>(p.protocol.legs.size())}};
   a.texts = {{"revision", kRevision},
              {"isa", isa_in_use()},
              {"profile", p.resolved},
              {"rate_label", p.protocol.rate_label},
              {"dt_accuracy", dt_accuracy(p)},
+             {"legs_description", describe_legs(p.protocol.legs)},
              {"distribution", s.distribution}};
   return a;
 }
@@ -71,6 +74,7 @@ void log_start(RunDirectory& run, const Profile& profile, const State& st, const
                  small.contact_time, small.restitution, profile.dt(), 1 / profile.numerics.dt_over_tc,
                  profile.protocol.rate, omp_get_max_threads()));
   if (profile.numerics.dt_over_tc > kAccurateDtOverTc * (1 + 1e-12)) run.log(dt_accuracy(profile));
+  if (profile.protocol.legs_given) run.log("the production's legs:\n" + describe_legs(profile.protocol.legs));
   if (profile.numerics.prepare_dt_over_tc != profile.numerics.dt_over_tc)
     run.log(format("the preparation runs at dt = %.6g (t_c/%.4g)", profile.prepare_dt(),
                    1 / profile.numerics.prepare_dt_over_tc));

@@ -46,6 +46,7 @@ const ColumnSpec<Sample> kSeries[] = {
     JAMDEM_COLUMN(Sample, bulk_modulus, 1, false),
     JAMDEM_COLUMN(Sample, overlap_max, 1, false),
     JAMDEM_COLUMN(Sample, overlap_mean, 1, false),
+    JAMDEM_COLUMN(Sample, leg, 1, true),
 };
 
 const ColumnSpec<Event> kEvents[] = {
@@ -65,6 +66,7 @@ const ColumnSpec<Event> kEvents[] = {
     JAMDEM_COLUMN(Event, snapshot_before, 1, true),
     JAMDEM_COLUMN(Event, snapshot_after, 1, true),
     JAMDEM_COLUMN(Event, truncated, 1, true),
+    JAMDEM_COLUMN(Event, leg, 1, true),
 };
 #undef JAMDEM_COLUMN
 
@@ -73,23 +75,36 @@ std::vector<hsize_t> row_shape(int width) {
   return width == 1 ? std::vector<hsize_t>{} : width == 3 ? std::vector<hsize_t>{3} : std::vector<hsize_t>{3, 3};
 }
 
+// One column of `rows` rows (zeros: HDF5's default fill) in `group`.
+template <class Record>
+void create_column(hid_t group, const char* group_name, const ColumnSpec<Record>& spec, hsize_t rows = 0) {
+  std::vector<hsize_t> dims = {rows}, maxdims = {H5S_UNLIMITED}, chunk = {kChunkRows};
+  for (hsize_t d : row_shape(spec.width)) dims.push_back(d), maxdims.push_back(d), chunk.push_back(d);
+  const int rank = static_cast<int>(dims.size());
+  h5::Handle space(h5::check(H5Screate_simple(rank, dims.data(), maxdims.data()), "dataspace"), H5Sclose);
+  h5::Handle dcpl(h5::check(H5Pcreate(H5P_DATASET_CREATE), "dataset creation list"), H5Pclose);
+  h5::check(H5Pset_chunk(dcpl, rank, chunk.data()), "chunking");
+  const hid_t type = spec.integer ? H5T_NATIVE_INT64 : H5T_NATIVE_DOUBLE;
+  h5::check(H5Dclose(h5::check(H5Dcreate2(group, spec.name, type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT),
+                               std::string("create /") + group_name + "/" + spec.name)),
+            "close");
+}
+
 template <class Record, std::size_t K>
 void create_table(hid_t file, const char* group_name, const ColumnSpec<Record> (&specs)[K]) {
   h5::Handle group(h5::check(H5Gcreate2(file, group_name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
                              std::string("create /") + group_name),
                    H5Gclose);
-  for (const auto& spec : specs) {
-    std::vector<hsize_t> dims = {0}, maxdims = {H5S_UNLIMITED}, chunk = {kChunkRows};
-    for (hsize_t d : row_shape(spec.width)) dims.push_back(d), maxdims.push_back(d), chunk.push_back(d);
-    const int rank = static_cast<int>(dims.size());
-    h5::Handle space(h5::check(H5Screate_simple(rank, dims.data(), maxdims.data()), "dataspace"), H5Sclose);
-    h5::Handle dcpl(h5::check(H5Pcreate(H5P_DATASET_CREATE), "dataset creation list"), H5Pclose);
-    h5::check(H5Pset_chunk(dcpl, rank, chunk.data()), "chunking");
-    const hid_t type = spec.integer ? H5T_NATIVE_INT64 : H5T_NATIVE_DOUBLE;
-    h5::check(H5Dclose(h5::check(H5Dcreate2(group, spec.name, type, space, H5P_DEFAULT, dcpl, H5P_DEFAULT),
-                                 std::string("create /") + group_name + "/" + spec.name)),
-              "close");
-  }
+  for (const auto& spec : specs) create_column(group, group_name, spec);
+}
+
+// A series written before a column existed (/series/leg, /events/leg: one
+// leg, 0) gets the column, `rows` rows of zeros, so that it resumes.
+template <class Record, std::size_t K>
+void add_missing_columns(hid_t file, const char* group_name, const ColumnSpec<Record> (&specs)[K], hsize_t rows) {
+  h5::Handle group(h5::check(H5Gopen2(file, group_name, H5P_DEFAULT), std::string("open /") + group_name), H5Gclose);
+  for (const auto& spec : specs)
+    if (H5Lexists(group, spec.name, H5P_DEFAULT) == 0) create_column(group, group_name, spec, rows);
 }
 
 template <class Record, std::size_t K>
@@ -148,6 +163,8 @@ SeriesWriter::SeriesWriter(const std::string& path, const SeriesAttributes& attr
 
 SeriesWriter::SeriesWriter(const std::string& path, std::int64_t rows, std::int64_t events) : path_(path) {
   file_ = open_file(path, H5F_ACC_RDWR);
+  add_missing_columns(file_, "series", kSeries, static_cast<hsize_t>(rows));
+  add_missing_columns(file_, "events", kEvents, static_cast<hsize_t>(events));
   open_tables();
   for (auto [table, count] : {std::pair{&series_, rows}, std::pair{&events_, events}}) {
     table->rows = count;
@@ -181,6 +198,7 @@ SeriesWriter::Counts SeriesWriter::counts_in(const std::string& path) {
   Counts c{-1, -1};
   auto shortest = [&](const std::vector<std::string>& names, std::int64_t& out) {
     for (const std::string& name : names) {
+      if (H5Lexists(file, name.c_str(), H5P_DEFAULT) == 0) continue;  // a column added since (add_missing_columns)
       h5::Handle ds(h5::check(H5Dopen2(file, name.c_str(), H5P_DEFAULT), "open /" + name + " in " + path), H5Dclose);
       out = out < 0 ? length(ds) : std::min(out, length(ds));
     }

@@ -18,6 +18,7 @@ const char* phase_name(Phase p);
 // What the time series carries from one output to the next.
 struct SeriesMemory {
   double next_output_phi = 0;  // the next phi level that triggers a row
+  std::int64_t next_output_step = 0;  // in a hold (no phi levels): the next step that does
   std::int64_t rows = 0;       // rows written so far
   bool has_previous = false;   // the previous row, for the bulk modulus
   double previous_pressure = 0;
@@ -33,6 +34,11 @@ struct State {
   std::int64_t phase_steps = 0;  // length of the current phase
   double phase_start_box = 0;    // L at the start of the phase
   double strain_rate = 0;        // edot_v of the phase (volumetric, per time)
+  // The production's legs (src/legs.hpp): the one under way (Compression),
+  // and where the first began.
+  std::int64_t leg = 0;
+  std::int64_t legs_start_step = 0;
+  double legs_start_box = 0;
   Random rng;
   SeriesMemory series;
   EventMemory events;

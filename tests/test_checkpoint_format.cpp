@@ -1,8 +1,9 @@
 // The checkpoint format's promise (README, "Long campaigns"): the version 5
 // checkpoint committed in tests/fixtures/checkpoint-v5/ (N = 20, written
-// when the version was made) reads back with its known values and resumes
-// bitwise; a checkpoint of another version is refused with a message that
-// names its version and says what to do.
+// when the version was made) reads back with its known values, as one leg,
+// and resumes bitwise under version 6; a checkpoint of a version this
+// jamdem does not read is refused with a message that names its version and
+// says what to do.
 #include <gtest/gtest.h>
 #include <hdf5.h>
 #include <unistd.h>
@@ -83,6 +84,10 @@ TEST_F(CheckpointFormat, TheVersion5FixtureReadsBackWithItsKnownValues) {
   EXPECT_EQ(st.events.reference.position[0][7], 0x1.95ca8532cfcedp-5);
   EXPECT_EQ(st.events.reference.velocity[2][7], 0x1.96e9e7993d99fp-6);
   EXPECT_EQ(st.snapshots.reference[1][7], 0x1.27338ad1240e8p-3);
+  // Version 6's scalars: one leg, begun where the compression phase began.
+  EXPECT_EQ(st.leg, 0);
+  EXPECT_EQ(st.legs_start_step, st.phase_start_step);
+  EXPECT_EQ(st.legs_start_box, st.phase_start_box);
   // Particle 6 has crossed the boundary on every axis.
   EXPECT_EQ(st.particles.imx[6], -1);
   EXPECT_EQ(st.particles.imy[6], 1);
@@ -126,7 +131,7 @@ TEST_F(CheckpointFormat, AnotherVersionIsRefusedWithItsVersionNamed) {
     FAIL() << "a format 4 checkpoint was read";
   } catch (const CheckpointError& e) {
     const std::string what = e.what();
-    for (const char* needle : {"checkpoint format version 4", "this jamdem reads version 5",
+    for (const char* needle : {"checkpoint format version 4", "this jamdem reads versions 5 to 6",
                                "finish the run with the jamdem that wrote it", "jamdem run --overwrite"})
       EXPECT_NE(what.find(needle), std::string::npos) << needle << " not in: " << what;
   }

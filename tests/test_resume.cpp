@@ -159,6 +159,25 @@ TEST_F(Resume, KilledTenTimesAndResumedIsBitwiseIdentical) {
   expect_same_run("reference", "victim");
 }
 
+// A loading cycle killed in its unloading leg, then resumed on another
+// thread count, is the uninterrupted cycle bit for bit.
+TEST_F(Resume, ACycleKilledWhileUnloadingResumesBitwise) {
+  std::string cycle = kCampaign;
+  cycle.replace(cycle.find("phi_end = 0.70\n"), 15, "");
+  std::ofstream(profile) << cycle << "[[protocol.legs]]\nphi = 0.70\n[[protocol.legs]]\nphi = 0.64\n";
+  ASSERT_EQ(run("reference", 1), 0) << read_file(log);
+  Process p = start({"run", profile.string(), "--out", (dir / "victim").string()}, 2, log);
+  wait_for(dir / "victim", "leg 2 of 2");
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  ASSERT_EQ(::kill(p.pid, SIGKILL), 0);
+  ASSERT_EQ(p.wait(), 128 + SIGKILL) << "the run ended before the kill: unloading is too short for this test";
+  const State killed = final_state("victim");
+  EXPECT_EQ(killed.leg, 1) << "the newest checkpoint is in the unloading leg";
+  EXPECT_GT(killed.strain_rate, 0);
+  ASSERT_EQ(resume("victim", 3), 0) << read_file(log);
+  expect_same_run("reference", "victim");
+}
+
 TEST_F(Resume, SigtermAndSigintCheckpointAndExitCleanly) {
   ASSERT_EQ(run("reference"), 0) << read_file(log);
   for (int signal : {SIGTERM, SIGINT}) {
