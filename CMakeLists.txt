@@ -89,6 +89,7 @@ set(JAMDEM_CORE_SOURCES
   src/durable.cpp
   src/snapshots.cpp
   src/analysis.cpp
+  src/leg_analysis.cpp
   src/thread_tuner.cpp
   src/plan.cpp
   src/campaign_dir.cpp

@@ -10,6 +10,7 @@
 #include <toml++/toml.h>
 
 #include "src/h5.hpp"
+#include "src/leg_analysis.hpp"
 #include "src/run_directory.hpp"
 
 namespace jamdem {
@@ -93,12 +94,30 @@ std::vector<std::vector<double>> read_series_columns(const fs::path& run, const 
 
 std::string analyze_run(const fs::path& run) {
   const h5::Handle file = open_series(run);
-  const auto phi = read_column(file, "series/phi"), p = read_column(file, "series/pressure"),
-             K = read_column(file, "series/energy_ratio"), C = read_column(file, "series/coordination_nonrattler"),
-             Ka = read_column(file, "series/affine_energy_ratio"), B = read_column(file, "series/bulk_modulus");
-  const auto ev_from = read_column(file, "events/phi_start"), ev_to = read_column(file, "events/phi_end"),
-             ev_fraction = read_column(file, "events/participant_fraction"),
-             ev_rg = read_column(file, "events/radius_of_gyration"), ev_truncated = read_column(file, "events/truncated");
+  const auto all_phi = read_column(file, "series/phi"), all_p = read_column(file, "series/pressure"),
+             all_K = read_column(file, "series/energy_ratio"), rate = read_column(file, "series/strain_rate");
+  std::vector<double> leg = read_column(file, "series/leg"), event_leg = read_column(file, "events/leg");
+  const std::vector<double> ev_phi = read_column(file, "events/phi_start");
+  // A series written before legs has one: leg 0.
+  if (leg.size() != all_phi.size()) leg.assign(all_phi.size(), 0.0);
+  if (event_leg.size() != ev_phi.size()) event_leg.assign(ev_phi.size(), 0.0);
+  // Jamming, the state lines and the event statistics below are those of
+  // the first leg (the first loading); [[legs]] says what every leg did.
+  auto first_leg = [](std::vector<double> v, const std::vector<double>& legs) {
+    std::size_t kept = 0;
+    for (std::size_t i = 0; i < v.size() && i < legs.size(); ++i)
+      if (legs[i] == 0) v[kept++] = v[i];
+    v.resize(std::min(kept, v.size()));
+    return v;
+  };
+  const auto rows_of = [&](const char* name) { return first_leg(read_column(file, name), leg); };
+  const auto events_of = [&](const char* name) { return first_leg(read_column(file, name), event_leg); };
+  const auto phi = first_leg(all_phi, leg), p = first_leg(all_p, leg), K = first_leg(all_K, leg),
+             C = rows_of("series/coordination_nonrattler"), Ka = rows_of("series/affine_energy_ratio"),
+             B = rows_of("series/bulk_modulus");
+  const auto ev_from = events_of("events/phi_start"), ev_to = events_of("events/phi_end"),
+             ev_fraction = events_of("events/participant_fraction"), ev_rg = events_of("events/radius_of_gyration"),
+             ev_truncated = events_of("events/truncated");
   const std::size_t rows = std::min({phi.size(), p.size(), K.size(), C.size(), Ka.size(), B.size()});
   const std::size_t events = std::min({ev_from.size(), ev_to.size(), ev_fraction.size(), ev_rg.size()});
 
@@ -200,6 +219,27 @@ std::string analyze_run(const fs::path& run) {
                                {"mean_phi_interval", events > 1 ? intervals / static_cast<double>(events - 1) : 0.0},
                                {"truncated", static_cast<std::int64_t>(std::count(
                                                  ev_truncated.begin(), ev_truncated.end(), 1.0))}});
+  }
+  if (leg.size() == all_phi.size() && !leg.empty() && leg.back() > 0) {
+    const std::size_t n = std::min({all_phi.size(), all_p.size(), all_K.size(), rate.size()});
+    toml::array legs, phi_J_loading, shift;
+    double previous = std::numeric_limits<double>::quiet_NaN();
+    for (const LegSummary& l : summarize_legs(all_phi, all_p, all_K, rate, {leg.begin(), leg.begin() + static_cast<std::ptrdiff_t>(n)}, event_leg)) {
+      toml::table t{{"leg", l.leg}, {"kind", l.kind}, {"phi_from", l.phi_from}, {"phi_to", l.phi_to},
+                    {"p_from", l.p_from}, {"p_to", l.p_to}, {"rows", l.rows}, {"events", l.events}};
+      if (l.kind == "loading") {
+        t.insert("phi_J", l.phi_J);
+        phi_J_loading.push_back(l.phi_J);
+        shift.push_back(l.phi_J - previous);
+        previous = l.phi_J;
+      }
+      if (l.kind == "unloading") t.insert("phi_unjam_K", l.phi_unjam_K), t.insert("phi_unjam_p", l.phi_unjam_p);
+      legs.push_back(t);
+    }
+    summary.insert("legs", legs);
+    // phi_J of each loading leg, and its shift from the loading before (the
+    // first is NaN: there is none before it).
+    summary.insert("cycles", toml::table{{"phi_J_loading", phi_J_loading}, {"phi_J_shift", shift}});
   }
   std::ostringstream text;
   text << "# jamdem analyze: definitions in src/analysis.hpp\n" << summary << "\n";

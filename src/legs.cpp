@@ -21,7 +21,7 @@ const LegKey kLegKeys[] = {
                  "when phi_limit is above, falls to it when below; e.g. 1e-6 to unload to unjamming)"},
     {"phi_limit", "with pressure: the volume fraction the leg moves towards and goes no further than"},
     {"hold", "hold the box (fixed volume) for this time, in t_c"},
-    {"rate", "|edot_v|: a label (S ... XXXXS) or a positive number; the sign follows from the target "
+    {"rate", "the magnitude of edot_v: a label (S ... XXXXS) or a positive number; the sign follows from the target "
              "(default: protocol.rate's magnitude)"},
 };
 

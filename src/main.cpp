@@ -93,7 +93,7 @@ int main(int argc, char** argv) {
   try {
     if (campaign.chosen()) return campaign.run();
     if (*keys) {
-      std::cout << jamdem::profile_reference();
+      std::cout << jamdem::profile_reference() << "\n" << jamdem::leg_reference();
       return 0;
     }
     if (*analyze) {

@@ -19,6 +19,10 @@ event_field_<run>.png for several runs) shows the non-affine displacement
 field of the largest event, or of --event K: a slab through the event's
 centre and the projection of the whole box.
 
+A run of several protocol legs (series/leg) also gets cycles.png: p and C*
+against phi as loops, each leg in its own colour (loading solid, unloading
+dashed, holds as dots), with phi_J of each loading leg marked.
+
 --dump-data also writes NAME.json beside each run figure: every panel's
 title, axes limits and plotted lines, so that a test can check the figures
 against the series (tests/check_outputs.py).
@@ -94,6 +98,9 @@ def load_run(run_dir):
         events = read_table(f, "events", EVENT_FIELDS)
         if "events" in f and all(k in f["events"] for k in SNAPSHOT_FIELDS):
             events.update(read_table(f, "events", SNAPSHOT_FIELDS))
+        legs = f["series"]["leg"][()] if "series" in f and "leg" in f["series"] else np.zeros(0)
+        run["leg"] = legs[:len(run["phi"])] if len(legs) >= len(run["phi"]) else np.zeros(len(run["phi"]))
+        run["strain_rate"] = f["series"]["strain_rate"][()][:len(run["phi"])] if "series" in f else np.zeros(0)
         run.update(rows=len(run["phi"]),
                    events=events,
                    dir=Path(run_dir),
@@ -179,6 +186,36 @@ def draw_bulk_modulus(ax, runs, window):
         ax.plot(s["phi"][known], s["bulk_modulus"][known] * run["d"] / run["k_n"],
                 "o", ms=3, color=run["color"], label=run["label"])
     ax.set_ylabel(r"$B" + REDUCED)
+
+
+def leg_count(run):
+    return int(run["leg"].max()) + 1 if len(run["leg"]) else 1
+
+
+def save_cycles_figure(path, run):
+    """p and C* against phi, a line per leg: the loops of a cyclic protocol."""
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), squeeze=False)
+    colours = plt.get_cmap("viridis")
+    n = leg_count(run)
+    for ax, key, scale, label in ((axes[0][0], "pressure", run["d"] / run["k_n"], r"$p" + REDUCED),
+                                  (axes[0][1], "coordination_nonrattler", 1.0, r"$C^*$")):
+        for leg in range(n):
+            rows = run["leg"] == leg
+            if not rows.any():
+                continue
+            rate = run["strain_rate"][rows][0]
+            kind = "loading" if rate < 0 else "unloading" if rate > 0 else "hold"
+            style = {"loading": "-", "unloading": "--", "hold": "o"}[kind]
+            ax.plot(run["phi"][rows], run[key][rows] * scale, style, ms=3,
+                    color=colours(leg / max(n - 1, 1)), label=f"leg {leg} ({kind})")
+            phi_J = jamming_phi({"energy_ratio": run["energy_ratio"][rows], "phi": run["phi"][rows]})
+            if kind == "loading" and phi_J is not None:
+                ax.axvline(phi_J, color=colours(leg / max(n - 1, 1)), ls=":", lw=0.8)
+        ax.set_xlabel(r"packing fraction $\phi$")
+        ax.set_ylabel(label)
+        ax.set_title(f"{run['label']}: {n} legs (dotted: phi_J of each loading)", fontsize="medium")
+        decorate(ax)
+    write_figure(fig, path)
 
 
 def save_figure(path, runs, panels, ncols):
@@ -435,6 +472,10 @@ def main():
     # The main plot: the four quantities together, full range and zoomed.
     for window, name in zip(windows, ("overview", "overview_zoom")):
         save_figure(out / f"{name}.png", runs, [(d, window) for d in draws.values()], ncols=2)
+    for run in runs:
+        if leg_count(run) > 1:
+            name = "cycles.png" if len(runs) == 1 else f"cycles_{run['dir'].resolve().name}.png"
+            save_cycles_figure(out / name, run)
     if any(map(event_count, runs)):
         save_events_figure(out / "events.png", runs)
     else:
