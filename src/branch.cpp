@@ -22,11 +22,20 @@ BranchPoint parse_branch_point(const std::string& spec) {
   BranchPoint at;
   const std::size_t colon = spec.rfind(':');
   const std::string tail = colon == std::string::npos ? "" : spec.substr(colon + 1);
-  const bool with_step = tail.rfind("step=", 0) == 0, with_snapshot = tail.rfind("snapshot=", 0) == 0;
-  at.run = fs::path(with_step || with_snapshot ? spec.substr(0, colon) : spec).lexically_normal();
+  const bool with_step = tail.rfind("step=", 0) == 0, with_snapshot = tail.rfind("snapshot=", 0) == 0,
+             with_phi = tail.rfind("phi=", 0) == 0;
+  at.run = fs::path(with_step || with_snapshot || with_phi ? spec.substr(0, colon) : spec).lexically_normal();
   if (at.run.filename().empty()) at.run = at.run.parent_path();  // "runs/x/"
-  if (!with_step && !with_snapshot) return at;
+  if (!with_step && !with_snapshot && !with_phi) return at;
   const std::string value = tail.substr(tail.find('=') + 1);
+  if (with_phi) {
+    double phi = 0;
+    const auto [end, error] = std::from_chars(value.data(), value.data() + value.size(), phi);
+    if (error != std::errc() || end != value.data() + value.size() || !(phi > 0 && phi < 1))
+      throw BranchError("--from " + spec + ": '" + value + "' is not a volume fraction; write RUN:phi=0.66");
+    at.phi = phi;
+    return at;
+  }
   std::int64_t number = -1;
   const auto [end, error] = std::from_chars(value.data(), value.data() + value.size(), number);
   if (error != std::errc() || end != value.data() + value.size() || number < 0)
@@ -48,10 +57,38 @@ std::string parent_profile_text(const BranchPoint& at) {
 }
 
 
+std::int64_t snapshot_nearest(const fs::path& run, double phi) {
+  h5::quiet();
+  std::int64_t best = -1;
+  double best_distance = 0, lowest = 1, highest = 0;
+  for (std::int64_t k = 0; fs::exists(SnapshotWriter::file_of(run, k)); ++k) {
+    double at = 0;
+    try {
+      h5::Handle f(h5::check(H5Fopen(SnapshotWriter::file_of(run, k).c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "open"),
+                   H5Fclose);
+      h5::Handle a(h5::check(H5Aopen(f, "phi", H5P_DEFAULT), "phi"), H5Aclose);
+      h5::check(H5Aread(a, H5T_NATIVE_DOUBLE, &at), "read phi");
+    } catch (const h5::Error& e) {
+      throw BranchError("--from " + run.string() + ":phi=" + format("%g", phi) + ": snapshot " + std::to_string(k) +
+                        " is unreadable (" + e.what() + ")");
+    }
+    lowest = std::min(lowest, at), highest = std::max(highest, at);
+    if (best < 0 || std::abs(at - phi) < best_distance) best = k, best_distance = std::abs(at - phi);
+  }
+  constexpr double kWithin = 0.005;
+  if (best < 0 || best_distance > kWithin)
+    throw BranchError("--from " + run.string() + ":phi=" + format("%g", phi) + ": " +
+                      (best < 0 ? std::string("it holds no snapshots")
+                                : format("no snapshot lies within %g of it (they span phi %.5f to %.5f)", kWithin,
+                                         lowest, highest)) +
+                      "; branch from RUN:step=S, or take snapshots closer together (snapshots.every_phi)");
+  return best;
+}
+
 Loaded read_branch_point(const BranchPoint& at) {
   const std::string from = "--from " + at.run.string();
-  if (at.snapshot)
-    throw BranchError(from + ":snapshot=" + std::to_string(*at.snapshot) +
+  if (at.snapshot || at.phi)
+    throw BranchError(from + (at.phi ? ":phi=" + format("%g", *at.phi) : ":snapshot=" + std::to_string(*at.snapshot)) +
                       " names a snapshot, and only a checkpoint holds a whole state; name RUN or RUN:step=S");
   const std::string profile_text = parent_profile_text(at);
   const std::vector<fs::path> kept = list_checkpoints(at.run);
@@ -124,9 +161,11 @@ LammpsAtoms snapshot_atoms(const BranchPoint& at, const Profile& parent, std::in
 
 }  // namespace
 
-Branch load_branch(const BranchPoint& at, const Profile& child) {
+Branch load_branch(const BranchPoint& where, const Profile& child) {
+  BranchPoint at = where;
   const std::string from = "--from " + at.run.string();
   const std::string text = parent_profile_text(at);
+  if (at.phi) at.snapshot = snapshot_nearest(at.run, *at.phi);
   if (RunDirectory::locked(at.run))
     throw BranchError(from + ": a jamdem process is writing that run now; branch once it has stopped or finished");
   const Profile parent = parse_profile(text, (at.run / "profile.toml").string());

@@ -31,16 +31,21 @@ struct BranchError : std::runtime_error {
 };
 
 // "RUN" (its newest intact checkpoint: the final state of a finished run),
-// "RUN:step=S" (its kept checkpoint of step S) or "RUN:snapshot=K" (its
+// "RUN:step=S" (its kept checkpoint of step S), "RUN:snapshot=K" (its
 // snapshot K: positions, diameters and velocities in the profile's units,
 // so the branch starts from them to rounding, at the snapshot's box, as a
-// new compression; the event detector starts afresh).
+// new compression; the event detector starts afresh) or "RUN:phi=X" (the
+// snapshot whose phi is nearest X, within 0.005; the earliest of equals).
 struct BranchPoint {
   std::filesystem::path run;
   std::optional<std::int64_t> step;
   std::optional<std::int64_t> snapshot;
+  std::optional<double> phi;
 };
 BranchPoint parse_branch_point(const std::string& spec);
+
+// The snapshot of `run` whose phi is nearest `phi` (RUN:phi=X).
+std::int64_t snapshot_nearest(const std::filesystem::path& run, double phi);
 
 // RUN/profile.toml, the profile a branch inherits when it names none.
 std::string parent_profile_text(const BranchPoint& at);

@@ -45,7 +45,7 @@ int main(int argc, char** argv) {
   run->add_flag("--overwrite", overwrite, "replace the output of an existing run directory");
   std::string from;
   run->add_option("--from", from,
-                  "start from another run's state: RUN (its newest checkpoint), RUN:step=S or RUN:snapshot=K; "
+                  "start from another run's state: RUN (its newest checkpoint), RUN:step=S, RUN:snapshot=K or RUN:phi=X (the nearest snapshot); "
                   "without a profile, RUN's own profile (with --set)");
 
   std::string run_dir;

@@ -158,6 +158,15 @@ TEST_F(Branching, FromASnapshotTheCompressionStartsAtItsParticlesAndBox) {
   EXPECT_NEAR(doubles(s.at("phi")).front(), phi, 1e-12);  // its first row is the snapshot's state
   EXPECT_NE(refusal(parent.string() + ":snapshot=999", parent_profile).find("holds no snapshot 999 (it holds 0 to"),
             std::string::npos);
+  // RUN:phi=X takes the snapshot nearest X: snapshot 2's phi, a little off, gives snapshot 2.
+  const BranchPoint near = parse_branch_point(parent.string() + ":phi=" + std::to_string(phi + 4e-4));
+  EXPECT_EQ(snapshot_nearest(parent, *near.phi), 2);
+  const Branch by_phi = load_branch(near, parent_profile);
+  EXPECT_EQ(by_phi.checkpoint, snapshot);
+  EXPECT_EQ(by_phi.step, step);
+  EXPECT_NE(refusal(parent.string() + ":phi=0.3", parent_profile).find("no snapshot lies within 0.005 of it"),
+            std::string::npos);
+  EXPECT_NE(refusal(parent.string() + ":phi=1.5", parent_profile).find("is not a volume fraction"), std::string::npos);
 }
 
 TEST_F(Branching, BadBranchPointsAreRefusedNamingTheProblem) {
