@@ -183,8 +183,8 @@ void compute_contact_forces(PackedParticles& packed, Particles& p, const Neighbo
 }
 
 double integrate(Particles& p, const NeighbourList& list, PackedParticles& packed, int buffer, double L, double dt,
-                 double background_viscosity, Velocities* velocity) {
-  return active_isa().kernels->integrate(p, list, packed, buffer, L, dt, background_viscosity, velocity);
+                 double background_viscosity, Velocities* velocity, double inv_mass_scale) {
+  return active_isa().kernels->integrate(p, list, packed, buffer, L, dt, background_viscosity, velocity, inv_mass_scale);
 }
 
 }  // namespace jamdem

@@ -24,7 +24,8 @@ namespace jamdem {
 struct KernelTable {
   void (*compute_contact_forces)(PackedParticles&, Particles&, const NeighbourList&, int, const ContactLaw&, double,
                                  double, ContactMeasurements*);
-  double (*integrate)(Particles&, const NeighbourList&, PackedParticles&, int, double, double, double, Velocities*);
+  double (*integrate)(Particles&, const NeighbourList&, PackedParticles&, int, double, double, double, Velocities*,
+                      double);
 };
 
 struct IsaPath {

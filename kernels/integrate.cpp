@@ -46,7 +46,7 @@ inline double at_rest_to_zero(double ds) { return std::abs(ds) < kAtRest ? 0.0 :
 
 template <bool Measure>
 double step(Particles& p, const NeighbourList& list, PackedParticles& packed, int buffer, double L, double dt,
-            double gamma_b, Velocities* v) {
+            double gamma_b, Velocities* v, double inv_mass_scale) {
   const double dt2_over_L = dt * dt / L;
   const double v_scale = L / (2 * dt);
   double max2 = 0;
@@ -74,9 +74,10 @@ double step(Particles& p, const NeighbourList& list, PackedParticles& packed, in
   const ThreadShare own = list.own();
 #pragma omp simd reduction(max : max2) reduction(+ : poison)
   for (std::size_t i = own.begin; i < own.end; ++i) {
-    const double a = 0.5 * gamma_b * dt * inv_mass[i];
+    const double inv_m = inv_mass[i] * inv_mass_scale;
+    const double a = 0.5 * gamma_b * dt * inv_m;
     const double keep = (1 - a) / (1 + a);
-    const double push = inv_mass[i] * dt2_over_L / (1 + a);
+    const double push = inv_m * dt2_over_L / (1 + a);
     const double ux = at_rest_to_zero(keep * dsx[i] + push * fx[i]);
     const double uy = at_rest_to_zero(keep * dsy[i] + push * fy[i]);
     const double uz = at_rest_to_zero(keep * dsz[i] + push * fz[i]);
@@ -111,9 +112,9 @@ double step(Particles& p, const NeighbourList& list, PackedParticles& packed, in
 }  // namespace
 
 double integrate(Particles& p, const NeighbourList& list, PackedParticles& packed, int buffer, double L, double dt,
-                 double background_viscosity, Velocities* velocity) {
-  return velocity ? step<true>(p, list, packed, buffer, L, dt, background_viscosity, velocity)
-                  : step<false>(p, list, packed, buffer, L, dt, background_viscosity, nullptr);
+                 double background_viscosity, Velocities* velocity, double inv_mass_scale) {
+  return velocity ? step<true>(p, list, packed, buffer, L, dt, background_viscosity, velocity, inv_mass_scale)
+                  : step<false>(p, list, packed, buffer, L, dt, background_viscosity, nullptr, inv_mass_scale);
 }
 
 }  // namespace jamdem::JAMDEM_ISA_NS

@@ -29,7 +29,9 @@ struct Velocities {
 };
 
 // Advance positions by one step. When `velocity` is given (sized to the
-// particles), also store each particle's non-affine velocity v(t). Returns,
+// particles), also store each particle's non-affine velocity v(t). Every
+// inverse mass is taken times `inv_mass_scale` (growth-driven compression:
+// masses grow with the diameters, src/engine.hpp; 1 is exact, no bit moves). Returns,
 // for the particles of the calling thread, the largest squared reduced
 // displacement since `list` was built (NaN when a position is not finite):
 // the input of the rebuild rule and of blow-up detection, at no extra pass
@@ -42,6 +44,6 @@ struct Velocities {
 // serial code, for one thread). Each thread moves its own share; it does not
 // wait for the other threads.
 double integrate(Particles& p, const NeighbourList& list, PackedParticles& packed, int buffer, double L, double dt,
-                 double background_viscosity, Velocities* velocity = nullptr);
+                 double background_viscosity, Velocities* velocity = nullptr, double inv_mass_scale = 1.0);
 
 }  // namespace jamdem

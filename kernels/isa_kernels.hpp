@@ -21,7 +21,7 @@ namespace jamdem::JAMDEM_ISA_NS {
 void compute_contact_forces(PackedParticles& packed, Particles& p, const NeighbourList& list, int buffer,
                             const ContactLaw& law, double L, double dt, ContactMeasurements* measure);
 double integrate(Particles& p, const NeighbourList& list, PackedParticles& packed, int buffer, double L, double dt,
-                 double background_viscosity, Velocities* velocity);
+                 double background_viscosity, Velocities* velocity, double inv_mass_scale);
 
 extern const KernelTable kKernels;  // kernels/kernel_table.cpp
 

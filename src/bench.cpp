@@ -50,12 +50,16 @@ State prepared_state(const Profile& profile, double phi_target, const fs::path& 
   prepared.particles.carry_velocities(stored_dt, profile.dt());
   // Keep the state's time and box: the phase restarts at its current L.
   prepared.phase_start_box = prepared.box_length(stored_dt);
-  prepared.phase_start_step = prepared.step;
+  prepared.phase_start_step = prepared.legs_start_step = prepared.step;
+  prepared.legs_start_box = prepared.phase_start_box;
   prepared.strain_rate = 0;
   return prepared;
 }
 
 double run_bench(const Profile& profile, const BenchOptions& o) {
+  if (profile.protocol.legs_given)
+    throw ProfileError(profile.source + ": jamdem bench times one compression at protocol.rate; give it a profile "
+                       "without [[protocol.legs]] (the cycle's scene with phi_end and rate)");
   const State prepared = prepared_state(profile, o.phi, o.state);
   const fs::path cache = fs::temp_directory_path() / "jamdem-bench";
   std::vector<double> rates;

@@ -28,6 +28,7 @@ Engine::Engine(const Profile& profile, State& state)
     : state_(state),
       law_{profile.scene.material.stiffness, profile.scene.material.viscosity},
       background_viscosity_(profile.scene.material.background_viscosity),
+      growth_(profile.protocol.driving == "growth"),
       dt_(phase_dt(profile, state.phase)),
       skin_(profile.numerics.skin * profile.scene.mean_diameter),
       range_(*std::max_element(state.particles.diameter.begin(), state.particles.diameter.end()) + skin_) {
@@ -63,6 +64,12 @@ double Engine::largest_moved2(int team, int parity) const {
     moved2 = std::isnan(m) ? m : std::max(moved2, m);
   }
   return moved2;
+}
+
+double Engine::inv_mass_scale_at(std::int64_t step) const {
+  if (!growth_ || state_.phase != Phase::Compression) return 1.0;
+  const double r = state_.box_length_at(step, dt_) / state_.legs_start_box;
+  return r * r * r;
 }
 
 void Engine::change_dt(double dt) {
@@ -117,8 +124,8 @@ void Engine::run(std::int64_t count, bool measure_last) {
       if (measure) step_barrier_.wait(team);  // the measurement read the other shares' particles
       // The force pass read only records the other threads published for
       // this step: a thread may move its own particles at once.
-      mine.moved2[next] =
-          integrate(state_.particles, list_, packed_, next, L, dt_, background_viscosity_, measure ? &velocity_ : nullptr);
+      mine.moved2[next] = integrate(state_.particles, list_, packed_, next, L, dt_, background_viscosity_,
+                                    measure ? &velocity_ : nullptr, inv_mass_scale_at(state_.step + k));
       // this thread's compute time, the measuring step's wait included: the measure of its speed
       mine.busy += omp_get_wtime() - start;
       step_barrier_.wait(team);

@@ -15,6 +15,16 @@
 // particles only from the records they published for this step, and they
 // publish the next step's into a second buffer (kernels/packed_particles.hpp).
 // Checkpoints are taken only between steps.
+//
+// Growth-driven compression (protocol.driving = "growth": a fixed box L_0,
+// every diameter d_0 g(t) and, at constant density, every mass m_0 g^3)
+// runs in the co-scaled frame, lengths in units of g: there the box is
+// L = L_0 / g, the strain-driven box at the same phi, and the diameters are
+// d_0. The contact force is g times the co-scaled one and the velocities g
+// times theirs, so the laboratory equation m_0 g^3 L_0 s'' = F - gamma_b L_0 s'
+// divided by g is the strain-driven step's with every mass m_0 g^3: the
+// only change is the integration's inverse-mass factor (L / L_0)^3
+// (tests/test_growth.cpp checks it against a laboratory-frame integration).
 #include "kernels/cells.hpp"
 #include "kernels/contact_forces.hpp"
 #include "kernels/integrate.hpp"
@@ -53,6 +63,10 @@ class Engine {
   // rebuilds the lists and publishes the particles afresh.
   void change_dt(double dt);
   double dt() const { return dt_; }
+  // The factor on every inverse mass at `step`: 1, or under growth-driven
+  // compression (protocol.driving = "growth") in the legs (L / L_0)^3, the
+  // masses growing with the diameters at constant density.
+  double inv_mass_scale_at(std::int64_t step) const;
   double box_length() const { return state_.box_length(dt_); }
   const State& state() const { return state_; }
   const NeighbourList& neighbours() const { return list_; }
@@ -64,6 +78,7 @@ class Engine {
   State& state_;
   ContactLaw law_;
   double background_viscosity_;
+  bool growth_;
   double dt_;
   bool republish_ = false;  // change_dt: the published records hold the old displacements
   double skin_;

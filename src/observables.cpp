@@ -31,11 +31,13 @@ Sample observe(const Profile& profile, const Engine& engine, SeriesMemory& memor
   // Sums in id order: the same bits whatever the particles' memory order.
   const std::vector<std::uint32_t> index = p.index_of_id();
   const Velocities& v = engine.velocities();
+  const double inv_mass_scale = engine.inv_mass_scale_at(s.step);  // 1 but under growth
   for (std::uint32_t i : index) {
     for (int k = 0; k < 6; ++k) w[k] += c.virial[k][i];
     ep += c.energy[i];
-    ek += 0.5 * (v.x[i] * v.x[i] + v.y[i] * v.y[i] + v.z[i] * v.z[i]) / p.inv_mass[i];
-    mass += 1 / p.inv_mass[i];
+    const double inv_m = p.inv_mass[i] * inv_mass_scale;
+    ek += 0.5 * (v.x[i] * v.x[i] + v.y[i] * v.y[i] + v.z[i] * v.z[i]) / inv_m;
+    mass += 1 / inv_m;
     overlap_sum += c.overlap_sum[i];
     overlap_max = std::max(overlap_max, c.overlap_max[i]);
     ends += c.contacts[i];

@@ -7,6 +7,7 @@
 #include <sstream>
 #include <toml++/toml.h>
 
+#include "src/format.hpp"
 #include "src/legs_toml.hpp"
 
 namespace jamdem {
@@ -47,6 +48,9 @@ const Key kKeys[] = {
      "label S, XS, XXS, XXXS, XXXXS (compression), or edot_v as a number (negative compresses); with "
      "[[protocol.legs]], the magnitude of every leg's rate that gives none"},
     {"protocol.repeat", Kind::Integer, "1", "run [[protocol.legs]] this many times over (loading cycles)"},
+    {"protocol.driving", Kind::String, "\"strain\"",
+     "how the legs change phi: \"strain\" (the box deforms, the particles follow affinely) or \"growth\" (a "
+     "fixed box, every diameter and mass growing at the rate that gives the same dphi/dt; README, Growth)"},
     {"numerics.dt_over_tc", Kind::Real, "0.1",
      "time step as a fraction of t_c of the two smallest spheres (the speed-accuracy ensembles' choice; the paper's is 0.02)"},
     {"numerics.prepare_dt_over_tc", Kind::Real, "",
@@ -314,6 +318,9 @@ Profile parse_profile(const std::string& text, const std::string& source,
                   pr.rate < 0 ? "must exceed protocol.phi_start: a negative rate compresses"
                               : "must be below protocol.phi_start: a positive rate decompresses");
   }
+  pr.driving = t.at_path("protocol.driving").value<std::string>().value();
+  check.require(pr.driving == "strain" || pr.driving == "growth", "protocol.driving",
+                "must be \"strain\" or \"growth\" (got \"" + pr.driving + "\")");
   {
     LegDefaults d{pr.phi_start, pr.phi_end, std::abs(pr.rate), pr.rate_label, pr.repeat};
     const toml::table& protocol = *t["protocol"].as_table();
@@ -356,6 +363,18 @@ Profile parse_profile(const std::string& text, const std::string& source,
   } else {
     nu.prepare_dt_over_tc = nu.dt_over_tc;
     t["numerics"].as_table()->insert("prepare_dt_over_tc", nu.prepare_dt_over_tc);
+  }
+  if (pr.driving == "growth") {
+    // Under growth t_c goes as m^(1/2) ~ d^(3/2) ~ phi^(1/2): below the
+    // legs' start phi the step is a larger share of it.
+    double phi_min = pr.phi_start;
+    for (const Leg& l : pr.legs)
+      if (l.kind != Leg::Kind::Hold) phi_min = std::min(phi_min, l.phi);
+    const double dt_there = nu.dt_over_tc * std::sqrt(pr.phi_start / phi_min);
+    check.require(dt_there <= kStableDtOverTc || nu.force_dt, "numerics.dt_over_tc",
+                  format("= %g is t_c/%.4g at phi %.4g, where growth from phi_start has shrunk the particles, beyond "
+                         "the stability limit %g; use a smaller value or set numerics.force_dt = true",
+                         nu.dt_over_tc, 1 / dt_there, phi_min, kStableDtOverTc));
   }
   nu.skin = number(t, "numerics.skin");
   check.require(nu.skin > 0 && nu.skin < 1, "numerics.skin", "must lie between 0 and 1 (units of <d>)");

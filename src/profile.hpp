@@ -43,6 +43,7 @@ struct Protocol {
   std::int64_t repeat = 1;  // of the legs as given
   std::vector<Leg> legs;    // the production, expanded: at least one
   bool legs_given = false;  // as [[protocol.legs]] (else one leg, to phi_end at rate)
+  std::string driving;      // "strain" or "growth" (src/engine.hpp)
 };
 
 struct Numerics {

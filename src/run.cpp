@@ -62,6 +62,7 @@ SeriesAttributes attributes(const Profile& p, const State& st) {
              {"rate_label", p.protocol.rate_label},
              {"dt_accuracy", dt_accuracy(p)},
              {"legs_description", describe_legs(p.protocol.legs)},
+             {"driving", p.protocol.driving},
              {"distribution", s.distribution}};
   return a;
 }
@@ -74,6 +75,9 @@ void log_start(RunDirectory& run, const Profile& profile, const State& st, const
                  small.contact_time, small.restitution, profile.dt(), 1 / profile.numerics.dt_over_tc,
                  profile.protocol.rate, omp_get_max_threads()));
   if (profile.numerics.dt_over_tc > kAccurateDtOverTc * (1 + 1e-12)) run.log(dt_accuracy(profile));
+  if (profile.protocol.driving == "growth")
+    run.log("driving: growth (a fixed box, the diameters and masses growing; the series in the co-scaled frame, "
+            "README: Growth-driven compression)");
   if (profile.protocol.legs_given) run.log("the production's legs:\n" + describe_legs(profile.protocol.legs));
   if (profile.numerics.prepare_dt_over_tc != profile.numerics.dt_over_tc)
     run.log(format("the preparation runs at dt = %.6g (t_c/%.4g)", profile.prepare_dt(),
