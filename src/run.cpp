@@ -132,9 +132,12 @@ RunResult start_branch(const Profile& profile, Branch from, const fs::path& out,
   run.write_profile(profile.resolved);
   State& st = from.state;
   log_start(run, profile, st, "branch");
-  run.log(format("branch of %s from %s: step %lld, phi = %.6f (written by jamdem %s, content hash %016llx); %s",
-                 from.parent.c_str(), from.checkpoint.filename().c_str(), static_cast<long long>(from.step), from.phi,
-                 from.revision.c_str(), static_cast<unsigned long long>(from.content_hash),
+  const std::string origin = from.revision.empty()
+                                 ? std::string("a snapshot: no revision or hash")
+                                 : format("written by jamdem %s, content hash %016llx", from.revision.c_str(),
+                                          static_cast<unsigned long long>(from.content_hash));
+  run.log(format("branch of %s from %s: step %lld, phi = %.6f (%s); %s", from.parent.c_str(),
+                 from.checkpoint.filename().c_str(), static_cast<long long>(from.step), from.phi, origin.c_str(),
                  from.continues_clock ? "the parent's compression goes on" : "a new compression from there"));
   SeriesAttributes a = attributes(profile, st);
   a.texts["branch_of"] = from.parent.string();

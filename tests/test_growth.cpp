@@ -7,10 +7,15 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 #include <random>
+
+#include <unistd.h>
 
 #include "src/engine.hpp"
 #include "src/prepare.hpp"
+#include "src/run.hpp"
+#include "src/snapshots.hpp"
 #include "tests/support.hpp"
 
 namespace jamdem::test {
@@ -110,6 +115,50 @@ TEST(Growth, TheEngineFollowsALabFrameIntegrationOfGrowingDiametersAndMasses) {
   // Without the masses' growth (the strain-driven engine) the trajectories
   // part at once (3% of the box after 300 steps): the test sees the masses.
   EXPECT_GT(largest_deviation("strain", steps), 1e-3);
+}
+
+// A growth run end to end: the diameters in every snapshot are the
+// prepared ones to the bit (the co-scaled frame: the laboratory's are g
+// times them, one factor for all, so every d_i / d_j is kept exactly), and
+// the series' box gives g with g^3 = phi / phi_start to rounding.
+TEST(Growth, ARunKeepsTheSizeDistributionAndWritesTheCoScaledFrame) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("jamdem-growth-" + std::to_string(::getpid()));
+  const Profile p = parse_profile(R"(
+[scene]
+particles = 300
+seed = 5
+[protocol]
+mix_time = 20.0
+prepare_rate = -1e-2
+relax_time = 20.0
+phi_start = 0.62
+phi_end = 0.67
+rate = -3e-4
+driving = "growth"
+[output]
+every_phi = 5e-4
+progress_every_s = 1000.0
+[snapshots]
+every_phi = 0.01
+)", "<growth>");
+  start_run(p, dir, false);
+  const auto first = read_datasets(SnapshotWriter::file_of(dir, 0), "/");
+  int snapshots = 1;
+  for (; fs::exists(SnapshotWriter::file_of(dir, snapshots)); ++snapshots)
+    EXPECT_EQ(read_datasets(SnapshotWriter::file_of(dir, snapshots), "/").at("diameter"), first.at("diameter"))
+        << "snapshot " << snapshots;
+  EXPECT_GE(snapshots, 5);
+  const auto series = read_datasets(dir / "series.h5");
+  std::vector<double> L(series.at("box_length").size() / 8), phi(L.size());
+  std::memcpy(L.data(), series.at("box_length").data(), 8 * L.size());
+  std::memcpy(phi.data(), series.at("phi").data(), 8 * phi.size());
+  for (std::size_t i = 0; i < L.size(); ++i) {
+    const double g = L[0] / L[i];
+    EXPECT_NEAR(g * g * g, phi[i] / phi[0], 1e-13) << "row " << i;
+  }
+  EXPECT_NEAR(L[0] / L.back(), std::cbrt(0.67 / 0.62), 1e-3);
+  fs::remove_all(dir);
 }
 
 }  // namespace
