@@ -4,45 +4,44 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <functional>
 #include <iostream>
 
 #include "kernels/dispatch.hpp"
 #include "src/checkpoint.hpp"
+#include "src/format.hpp"
+#include "src/prepare.hpp"
 #include "src/run.hpp"
 
 namespace jamdem {
 
 namespace fs = std::filesystem;
 
-State prepared_state(const Profile& profile, double phi_target, const fs::path& state) {
-  // The preparation: the profile's protocol, ending at phi_target.
-  const double rate_S = rate_from_label("S", time_unit(profile.scene.material, profile.scene.mean_diameter));
-  const double prepare_rate = std::min(rate_S, profile.protocol.rate);  // the faster compression
-  char phi[32], rate[32];
-  std::snprintf(phi, sizeof phi, "%.17g", phi_target);
-  std::snprintf(rate, sizeof rate, "%.17g", prepare_rate);
-  const Profile prepare = parse_profile(profile.resolved, profile.source,
-                                        {std::string("protocol.phi_end=") + phi, std::string("protocol.rate=") + rate,
-                                         "output.every_phi=1e-2", "output.checkpoint_every_s=0"});
-  const std::size_t key = std::hash<std::string>{}(prepare.resolved);
-  const fs::path cache = fs::temp_directory_path() / "jamdem-bench";
-  const fs::path state_file = state.empty() ? cache / ("state-" + std::to_string(key) + ".h5") : state;
-  if (fs::exists(state_file) && state.empty()) {
+namespace {
+
+const fs::path kCache = fs::temp_directory_path() / "jamdem-bench";
+
+// `state_file` if it holds an intact state (a cache from an older jamdem
+// is removed), else what `make` writes to it; then velocities scaled to the
+// profile's dt, the phase restarting at the state's box and step.
+State cached_state(const Profile& profile, const fs::path& state_file, bool is_cache,
+                   const std::function<fs::path(const fs::path& run)>& make) {
+  if (fs::exists(state_file) && is_cache) {
     try {
       (void)read_checkpoint(state_file, checkpoint_profile(state_file));
     } catch (const CheckpointError&) {
-      fs::remove(state_file);  // a cache from an older jamdem: prepare again
+      fs::remove(state_file);
     }
   }
   if (!fs::exists(state_file)) {
     std::cerr << "bench: preparing the state (once; cached in " << state_file << ")\n";
-    const fs::path prep_run = cache / ("prepare-" + std::to_string(key));
-    start_run(prepare, prep_run, true);
+    const fs::path run = kCache / ("prepare-" + state_file.stem().string());
+    const fs::path made = make(run);
     fs::create_directories(state_file.parent_path());
-    fs::copy_file(list_checkpoints(prep_run).front(), state_file, fs::copy_options::overwrite_existing);
-    fs::remove_all(prep_run);
+    fs::copy_file(made, state_file, fs::copy_options::overwrite_existing);
+    fs::remove_all(run);
   }
   const std::string stored = checkpoint_profile(state_file);
   State prepared = read_checkpoint(state_file, stored);
@@ -56,11 +55,44 @@ State prepared_state(const Profile& profile, double phi_target, const fs::path& 
   return prepared;
 }
 
+}  // namespace
+
+State prepared_state(const Profile& profile, double phi_target, const fs::path& state) {
+  // The preparation: the profile's protocol, ending at phi_target at rate S
+  // or the profile's rate, whichever is faster.
+  const double rate_S = rate_from_label("S", time_unit(profile.scene.material, profile.scene.mean_diameter));
+  char phi[32], rate[32];
+  std::snprintf(phi, sizeof phi, "%.17g", phi_target);
+  std::snprintf(rate, sizeof rate, "%.17g", std::min(rate_S, profile.protocol.rate));
+  const Profile prepare = parse_profile(profile.resolved, profile.source,
+                                        {std::string("protocol.phi_end=") + phi, std::string("protocol.rate=") + rate,
+                                         "output.every_phi=1e-2", "output.checkpoint_every_s=0"});
+  const std::size_t key = std::hash<std::string>{}(prepare.resolved);
+  return cached_state(profile, state.empty() ? kCache / ("state-" + std::to_string(key) + ".h5") : state,
+                      state.empty(), [&](const fs::path& run) {
+                        start_run(prepare, run, true);
+                        return list_checkpoints(run).front();
+                      });
+}
+
+State campaign_state(const Profile& profile, double phi, std::int64_t warmup, const fs::path& state) {
+  // The prepared state, then `warmup` steps at the profile's own rate.
+  const State prepared = prepared_state(profile, phi);
+  const std::size_t key = std::hash<std::string>{}(profile.resolved + format("%.17g %lld", phi, static_cast<long long>(warmup)));
+  return cached_state(profile, state.empty() ? kCache / ("campaign-" + std::to_string(key) + ".h5") : state,
+                      state.empty(), [&](const fs::path& run) {
+                        time_compression(profile, prepared, run, warmup);
+                        return list_checkpoints(run).front();
+                      });
+}
+
 double run_bench(const Profile& profile, const BenchOptions& o) {
   if (profile.protocol.legs_given)
     throw ProfileError(profile.source + ": jamdem bench times one compression at protocol.rate; give it a profile "
                        "without [[protocol.legs]] (the cycle's scene with phi_end and rate)");
-  const State prepared = prepared_state(profile, o.phi, o.state);
+  const State prepared = o.campaign ? campaign_state(profile, o.phi, o.campaign_warmup, o.state)
+                                    : prepared_state(profile, o.phi, o.state);
+  const double phi = solid_volume(prepared.particles) / std::pow(prepared.box_length(profile.dt()), 3);
   const fs::path cache = fs::temp_directory_path() / "jamdem-bench";
   std::vector<double> rates;
   RunResult res;
@@ -82,8 +114,11 @@ double run_bench(const Profile& profile, const BenchOptions& o) {
   // XXXS, phi 0.60 -> 0.70 at this dt: steps = ln(0.7/0.6) / (|edot_v| dt).
   const double tu = time_unit(profile.scene.material, profile.scene.mean_diameter);
   const double xxxs_steps = std::log(0.70 / 0.60) / (-rate_from_label("XXXS", tu) * profile.dt());
-  std::printf("N = %.0f, phi = %.3f, %d threads, %lld steps x %d\n", N, o.phi, threads,
-              static_cast<long long>(o.steps), o.repeat);
+  std::printf("N = %.0f, phi = %.4f%s, %d threads, %lld steps x %d\n", N, phi,
+              o.campaign ? format(" (prepared, then %lld steps at the campaign's rate)",
+                                  static_cast<long long>(o.campaign_warmup)).c_str()
+                         : "",
+              threads, static_cast<long long>(o.steps), o.repeat);
   std::printf("kernels: %s\n", isa_in_use().c_str());
   std::printf("neighbour-list entries per particle: %.2f, rebuilds per 1000 steps: %.2f\n",
               res.list_entries_per_particle, 1000.0 * static_cast<double>(res.rebuilds) / static_cast<double>(o.steps));

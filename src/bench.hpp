@@ -7,6 +7,12 @@
 // An explicit prepared state (--state) may come from another dt: its
 // velocities are carried over (ds scales with dt), so one prepared state
 // serves a whole speed-accuracy scan.
+//
+// With --campaign the prepared state is first compressed `campaign_warmup`
+// steps further at the profile's own rate (cached too), so that the timed
+// stretch meets what a slow campaign meets in the jammed regime: rattlers
+// cooled by the background damping for 1e5 steps and more, contacts relaxed
+// at the campaign's rate rather than the preparation's.
 #include <filesystem>
 
 #include "src/profile.hpp"
@@ -20,11 +26,17 @@ struct BenchOptions {
   int repeat = 3;
   std::filesystem::path state;  // prepared state; default: a cache file per scene
   std::filesystem::path keep;   // keep the last repetition's run directory here
+  bool campaign = false;        // time the campaign's own start instead (see above)
+  std::int64_t campaign_warmup = 100000;
 };
 
 // The profile's scene prepared to `phi` (cached, or in `state` if given),
 // velocities scaled to the profile's dt, ready for a new phase.
 State prepared_state(const Profile& profile, double phi, const std::filesystem::path& state = {});
+
+// The prepared state at `phi`, then `warmup` steps at the profile's rate
+// (cached, or in `state`), as for prepared_state.
+State campaign_state(const Profile& profile, double phi, std::int64_t warmup, const std::filesystem::path& state = {});
 
 // Prints the results; returns the median particle-steps per second.
 double run_bench(const Profile& profile, const BenchOptions& options);

@@ -67,6 +67,11 @@ int main(int argc, char** argv) {
   bench->add_option("--steps", bench_options.steps, "steps per repetition (default 20000)");
   bench->add_option("--repeat", bench_options.repeat, "repetitions; the median is reported (default 3)");
   bench->add_option("--state", state_file, "prepared state file (written if missing)");
+  bench->add_flag("--campaign", bench_options.campaign,
+                  "time the campaign's own start: its preparation, then --warmup steps at its rate, rattlers and all");
+  bench->add_option("--warmup", bench_options.campaign_warmup,
+                    "with --campaign: steps of the compression before the timed ones (default 100000)")
+      ->check(CLI::NonNegativeNumber);
   std::string keep;
   bench->add_option("--keep", keep, "keep the last repetition's run directory (series.h5) here");
 
