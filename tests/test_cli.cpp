@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <regex>
@@ -55,6 +56,27 @@ TEST_F(Cli, TinyRunWritesItsRunDirectory) {
   EXPECT_NE(read(dir / "run" / "profile.toml").find("particles = 100"), std::string::npos);
   EXPECT_NE(read(dir / "run" / "log.txt").find("done:"), std::string::npos);
   EXPECT_NE(r.output.find("t_c = "), std::string::npos);  // derived numbers printed at start
+}
+
+// bench --campaign times from the prepared state compressed --warmup steps
+// further at the profile's rate: a state at a higher phi, said so.
+TEST_F(Cli, BenchCampaignTimesFromAStateWarmedAtTheProfilesRate) {
+  const std::string small = "--set scene.particles=200 --set protocol.mix_time=5 --set protocol.relax_time=5 "
+                            "--threads 1 --steps 300 --repeat 1";
+  const std::string demo = JAMDEM_SOURCE_DIR "/profiles/demo.toml ";
+  const Result fresh = jamdem("bench " + demo + small);
+  const Result warmed = jamdem("bench " + demo + "--campaign --warmup 4000 " + small);
+  ASSERT_EQ(fresh.status, 0) << fresh.output;
+  ASSERT_EQ(warmed.status, 0) << warmed.output;
+  EXPECT_NE(fresh.output.find("phi = 0.6600, 1 threads"), std::string::npos) << fresh.output;
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(warmed.output, m, std::regex("phi = ([0-9.]+) \\(prepared, then 4000 steps")))
+      << warmed.output;
+  // 4000 steps at XS and t_c/10 strain ln(phi) by 4000 |edot_v| dt = 0.0015.
+  EXPECT_NEAR(std::stod(m[1]), 0.66 * std::exp(0.0015), 2e-4);
+  EXPECT_NE(jamdem("bench " JAMDEM_SOURCE_DIR "/profiles/cycles-xs-n1000.toml --steps 10").output.find(
+                "without [[protocol.legs]]"),
+            std::string::npos);
 }
 
 #if defined(JAMDEM_NATIVE_BUILD)
