@@ -97,11 +97,14 @@ std::vector<std::size_t> split(std::size_t n, std::size_t team, const NeighbourL
   return share;
 }
 
-}  // namespace
+// The phases of a build, each a team function (every thread calls it; it
+// ends with the team in step where the next phase reads what other threads
+// wrote). A thread works on its own share throughout.
 
-void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, NeighbourList& list,
-                        const std::vector<double>* busy) {
-  const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
+// Phase 1, by one thread: the list's contact distances, the cell grid, the
+// particles in Morton order, and the team's shares of them.
+void sort_and_share(Particles& p, double L, double skin, CellGrid& grid, NeighbourList& list, std::size_t team,
+                    const std::vector<double>* busy) {
   // The caller's threads have all read the list's margin before the single
   // below rewrites the list, and read p's size only after it has reordered p:
   // a thread reading a vector in the middle of its swap got a torn size and
@@ -119,14 +122,16 @@ void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, Nei
     list.offset.assign(p.size() + 1, 0);
     list.share = split(p.size(), team, list, busy);
   }
-  const std::size_t n = p.size();
-  // One pass over the candidates: each thread lists its own particles
-  // (its share) into its buffer, then copies it into place once
-  // the offsets are known. (Two passes, count then fill, checked every
-  // candidate twice.)
+}
+
+// Phase 2: the lists in CSR form. One pass over the candidates: each thread
+// lists its share's particles into its buffer, then copies it into place
+// once the offsets are known. (Two passes, count then fill, checked every
+// candidate twice.)
+void list_in_rows(const Particles& p, double L, double skin, const CellGrid& grid, NeighbourList& list,
+                  ThreadShare own) {
   thread_local std::vector<std::uint32_t> found, candidates;
   found.clear();
-  const ThreadShare own = list.own();
   std::uint32_t candidates_of = NeighbourList::kNoParticle;  // the cell whose candidates those are
   for (std::size_t i = own.begin; i < own.end; ++i) {
     const std::size_t start = found.size();
@@ -143,27 +148,30 @@ void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, Nei
 #pragma omp single
   {
     std::partial_sum(list.offset.begin(), list.offset.end(), list.offset.begin());
-    list.neighbour.resize(list.offset[n]);
+    list.neighbour.resize(list.offset[p.size()]);
   }
   std::copy(found.begin(), found.end(), list.neighbour.begin() + list.offset[own.begin]);
 #pragma omp barrier
-  // Sliced-ELL copy (see neighbours.hpp).
-  constexpr std::uint32_t W = NeighbourList::kLanes, kWindow = NeighbourList::kWindow;
-  const std::size_t blocks = (n + W - 1) / W;
+}
+
+// Phase 3: the sliced-ELL copy of the share's windows (see neighbours.hpp).
+void slice_windows(std::size_t n, NeighbourList& list, ThreadShare own) {
+  constexpr std::uint32_t kLanes = NeighbourList::kLanes, kWindow = NeighbourList::kWindow;
+  const std::size_t blocks = (n + kLanes - 1) / kLanes;
   auto length = [&](std::uint32_t i) { return list.offset[i + 1] - list.offset[i]; };
 #pragma omp single
   {
-    list.lane_particle.assign(blocks * W, NeighbourList::kNoParticle);
+    list.lane_particle.assign(blocks * kLanes, NeighbourList::kNoParticle);
     list.block_offset.assign(blocks + 1, 0);
   }
   for (std::size_t w = own.first_unit(kWindow); w < own.last_unit(kWindow); ++w) {
-    const std::size_t first = w * kWindow, last = std::min(n, first + kWindow);
-    std::uint32_t* lanes = list.lane_particle.data() + first;
-    std::iota(lanes, lanes + (last - first), static_cast<std::uint32_t>(first));
-    std::stable_sort(lanes, lanes + (last - first),
+    const std::size_t window_begin = w * kWindow, window_end = std::min(n, window_begin + kWindow);
+    std::uint32_t* lanes = list.lane_particle.data() + window_begin;
+    std::iota(lanes, lanes + (window_end - window_begin), static_cast<std::uint32_t>(window_begin));
+    std::stable_sort(lanes, lanes + (window_end - window_begin),
                      [&](std::uint32_t a, std::uint32_t b) { return length(a) > length(b); });
-    for (std::size_t b = first / W; b * W < last; ++b)
-      list.block_offset[b + 1] = length(list.lane_particle[b * W]) * W;  // the block's longest list
+    for (std::size_t b = window_begin / kLanes; b * kLanes < window_end; ++b)
+      list.block_offset[b + 1] = length(list.lane_particle[b * kLanes]) * kLanes;  // the block's longest list
   }
 #pragma omp barrier
 #pragma omp single
@@ -171,25 +179,29 @@ void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, Nei
     std::partial_sum(list.block_offset.begin(), list.block_offset.end(), list.block_offset.begin());
     list.sliced.resize(list.block_offset[blocks]);
   }
-  for (std::size_t b = own.first_unit(W); b < own.last_unit(W); ++b) {
-    const std::uint32_t rows = (list.block_offset[b + 1] - list.block_offset[b]) / W;
-    const std::uint32_t first = list.lane_particle[b * W];  // always a particle
-    for (std::uint32_t l = 0; l < W; ++l) {
-      const std::uint32_t i = list.lane_particle[b * W + l];
+  for (std::size_t b = own.first_unit(kLanes); b < own.last_unit(kLanes); ++b) {
+    const std::uint32_t rows = (list.block_offset[b + 1] - list.block_offset[b]) / kLanes;
+    const std::uint32_t longest = list.lane_particle[b * kLanes];  // lane 0: always a particle
+    for (std::uint32_t l = 0; l < kLanes; ++l) {
+      const std::uint32_t i = list.lane_particle[b * kLanes + l];
       const bool real = i != NeighbourList::kNoParticle;
-      const std::uint32_t self = real ? i : first, count = real ? length(i) : 0;
+      const std::uint32_t self = real ? i : longest, count = real ? length(i) : 0;
       for (std::uint32_t r = 0; r < rows; ++r)
-        list.sliced[list.block_offset[b] + r * W + l] = r < count ? list.neighbour[list.offset[i] + r] : self;
+        list.sliced[list.block_offset[b] + r * kLanes + l] = r < count ? list.neighbour[list.offset[i] + r] : self;
     }
   }
-  // Entries into this thread's record indices, collecting its ghosts in the
-  // order they first appear.
+}
+
+// Phase 4: the share's sliced entries into this thread's record indices,
+// collecting its ghosts in the order they first appear.
+void remap_to_records(std::size_t n, std::size_t team, NeighbourList& list, ThreadShare own) {
+  constexpr std::uint32_t kLanes = NeighbourList::kLanes;
 #pragma omp single
   list.ghosts.assign(team, {});
   std::vector<std::uint32_t>& ghosts = list.ghosts[static_cast<std::size_t>(omp_get_thread_num())];
   thread_local std::vector<std::uint32_t> slot;  // particle -> its ghost slot + 1 (0: none yet); zero between builds
   slot.resize(n);
-  const std::size_t first_block = own.first_unit(W), last_block = own.last_unit(W);
+  const std::size_t first_block = own.first_unit(kLanes), last_block = own.last_unit(kLanes);
   for (std::uint32_t e = list.block_offset[first_block]; e < list.block_offset[last_block]; ++e) {
     const std::uint32_t j = list.sliced[e];
     if (j >= own.begin && j < own.end) {
@@ -204,6 +216,10 @@ void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, Nei
   }
   for (std::uint32_t j : ghosts) slot[j] = 0;  // (zeroing all n entries was O(n) per thread)
 #pragma omp barrier
+}
+
+// Phase 5, by one thread: what the rebuild rule measures from.
+void record_build(const Particles& p, double L, std::size_t team, NeighbourList& list) {
 #pragma omp single
   {
     list.team = static_cast<int>(team);
@@ -213,6 +229,20 @@ void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, Nei
     list.box_at_build = L;
     ++list.builds;
   }
+}
+
+}  // namespace
+
+void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, NeighbourList& list,
+                        const std::vector<double>* busy) {
+  const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
+  sort_and_share(p, L, skin, grid, list, team, busy);
+  const std::size_t n = p.size();
+  const ThreadShare own = list.own();
+  list_in_rows(p, L, skin, grid, list, own);
+  slice_windows(n, list, own);
+  remap_to_records(n, team, list, own);
+  record_build(p, L, team, list);
 }
 
 }  // namespace jamdem
