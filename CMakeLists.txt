@@ -62,6 +62,7 @@ set(JAMDEM_ISA_SOURCES
   kernels/kernel_table.cpp)
 set(JAMDEM_KERNEL_SOURCES
   kernels/cells.cpp
+  kernels/decomposition.cpp
   kernels/neighbours.cpp
   kernels/packed_particles.cpp
   kernels/contact_measurements.cpp

@@ -89,13 +89,15 @@ struct Setup {
 struct Listed {
   CellGrid grid;
   NeighbourList list;
+  Decomposition shares;
   PackedParticles packed;
   Listed(Setup& s, int threads) {
     const double L = s.st.box_length(s.engine.dt());
 #pragma omp parallel num_threads(threads)
     {
-      rebuild_neighbours(s.st.particles, L, s.profile.numerics.skin * s.profile.scene.mean_diameter, grid, list);
-      packed.resize(s.st.particles, list, 0);
+      rebuild_neighbours(s.st.particles, L, s.profile.numerics.skin * s.profile.scene.mean_diameter, grid, list,
+                         shares);
+      packed.resize(s.st.particles, shares, 0);
     }
   }
 };
@@ -123,11 +125,12 @@ void BM_NeighbourListBuild(benchmark::State& state) {
   Setup s(state.range(0));
   CellGrid grid;
   NeighbourList list;
+  Decomposition shares;
   const double L = s.st.box_length(s.engine.dt());
   const int threads = static_cast<int>(state.range(1));
   for (auto _ : state) {
 #pragma omp parallel num_threads(threads)
-    rebuild_neighbours(s.st.particles, L, 0.1 * s.profile.scene.mean_diameter, grid, list);
+    rebuild_neighbours(s.st.particles, L, 0.1 * s.profile.scene.mean_diameter, grid, list, shares);
   }
   per_particle(state, s.st.particles.size());
   const double n = static_cast<double>(s.st.particles.size());
@@ -142,7 +145,7 @@ void BM_ContactForces(benchmark::State& state) {
   Listed l(s, threads);
   for (auto _ : state) {
 #pragma omp parallel num_threads(threads)
-    compute_contact_forces(l.packed, s.st.particles, l.list, 0, s.engine.law(), L, s.engine.dt());
+    compute_contact_forces(l.packed, s.st.particles, l.list, l.shares, 0, s.engine.law(), L, s.engine.dt());
   }
   per_particle(state, s.st.particles.size());
 }
@@ -154,7 +157,8 @@ void BM_Integrate(benchmark::State& state) {
   Listed l(s, threads);
   for (auto _ : state) {
 #pragma omp parallel num_threads(threads)
-    integrate(s.st.particles, l.list, l.packed, 1, L, s.engine.dt(), s.profile.scene.material.background_viscosity);
+    integrate(s.st.particles, l.list, l.shares, l.packed, 1, L, s.engine.dt(),
+              s.profile.scene.material.background_viscosity);
   }
   per_particle(state, s.st.particles.size());
 }
@@ -177,7 +181,7 @@ void BM_IntegrateSubnormalRattlers(benchmark::State& state) {
   }
   for (auto _ : state) {
 #pragma omp parallel num_threads(threads)
-    integrate(p, l.list, l.packed, 1, L, s.engine.dt(), s.profile.scene.material.background_viscosity);
+    integrate(p, l.list, l.shares, l.packed, 1, L, s.engine.dt(), s.profile.scene.material.background_viscosity);
   }
   per_particle(state, p.size());
 }

@@ -23,10 +23,10 @@ namespace {
 
 // An output step's sums over each particle's contacts, in its list order
 // (from p, which holds what the records hold).
-void measure_contacts(const Particles& p, const NeighbourList& list, const ForceConstants& law, ContactMeasurements* m) {
+void measure_contacts(const Particles& p, const NeighbourList& list, ThreadShare mine, const ForceConstants& law,
+                      ContactMeasurements* m) {
   const std::uint32_t* __restrict nb = list.neighbour.data();
-  const ThreadShare own = list.own();
-  for (std::size_t i = own.begin; i < own.end; ++i) {
+  for (std::size_t i = mine.begin; i < mine.end; ++i) {
     double w[6] = {0, 0, 0, 0, 0, 0};
     double energy = 0, overlap_sum = 0, overlap_max = 0;
     std::uint32_t contacts = 0;
@@ -59,10 +59,11 @@ void measure_contacts(const Particles& p, const NeighbourList& list, const Force
 
 }  // namespace
 
-void compute_contact_forces(PackedParticles& packed, Particles& p, const NeighbourList& list, int buffer,
-                            const ContactLaw& law, double L, double dt, ContactMeasurements* measure) {
-  if (list.team != omp_get_num_threads()) {
-    std::fprintf(stderr, "jamdem: internal error: a neighbour list built by %d threads used by %d\n", list.team,
+void compute_contact_forces(PackedParticles& packed, Particles& p, const NeighbourList& list,
+                            const Decomposition& threads, int buffer, const ContactLaw& law, double L, double dt,
+                            ContactMeasurements* measure) {
+  if (threads.team != omp_get_num_threads()) {
+    std::fprintf(stderr, "jamdem: internal error: a neighbour list built by %d threads used by %d\n", threads.team,
                  omp_get_num_threads());
     std::abort();
   }
@@ -71,11 +72,12 @@ void compute_contact_forces(PackedParticles& packed, Particles& p, const Neighbo
   // Each thread the blocks of its own particles (whole windows, so whole
   // blocks), from its own records. Which thread computes a block changes
   // no bit of it.
-  packed.refresh(p, list, buffer);
-  const ThreadShare own = list.own();
+  packed.refresh(p, threads, buffer);
+  const ThreadShare mine = threads.this_thread();
   const double* records = packed.records();
-  for (std::size_t b = own.first_unit(W); b < own.last_unit(W); ++b) block_forces(records, list, b, own.begin, constants, p);
-  if (measure) measure_contacts(p, list, constants, measure);
+  for (std::size_t b = mine.first_unit(W); b < mine.last_unit(W); ++b)
+    block_forces(records, list, b, mine.begin, constants, p);
+  if (measure) measure_contacts(p, list, mine, constants, measure);
 }
 
 }  // namespace jamdem::JAMDEM_ISA_NS

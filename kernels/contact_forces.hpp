@@ -40,15 +40,17 @@ struct ContactMeasurements {
   void resize(std::size_t particles, std::size_t entries);
 };
 
-// Forces into p.fx, p.fy, p.fz, through `packed` (sized for the list by
+// Forces into p.fx, p.fy, p.fz, through `packed` (sized for `threads` by
 // PackedParticles::resize; the pass fills it, its ghosts from published
-// buffer `buffer`). A team function, on the team that built `list`: call it
+// buffer `buffer`). A team function, on the team that built `list` and
+// `threads` (kernels/decomposition.hpp): call it
 // from every thread of a parallel region (or from serial code, for one
 // thread). Each thread computes its own share and does not wait for the
 // others. `measure`, when given, must be sized to the particles and the
 // list's entries; that pass reads the other shares' particle arrays, so
 // none may move its particles before all are done.
-void compute_contact_forces(PackedParticles& packed, Particles& p, const NeighbourList& list, int buffer,
-                            const ContactLaw& law, double L, double dt, ContactMeasurements* measure = nullptr);
+void compute_contact_forces(PackedParticles& packed, Particles& p, const NeighbourList& list,
+                            const Decomposition& threads, int buffer, const ContactLaw& law, double L, double dt,
+                            ContactMeasurements* measure = nullptr);
 
 }  // namespace jamdem

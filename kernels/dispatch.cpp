@@ -177,14 +177,15 @@ std::string isa_in_use() {
 
 void use_isa(const IsaPath& path) { forced.store(&path, std::memory_order_relaxed); }
 
-void compute_contact_forces(PackedParticles& packed, Particles& p, const NeighbourList& list, int buffer,
-                            const ContactLaw& law, double L, double dt, ContactMeasurements* measure) {
-  active_isa().kernels->compute_contact_forces(packed, p, list, buffer, law, L, dt, measure);
+void compute_contact_forces(PackedParticles& packed, Particles& p, const NeighbourList& list,
+                            const Decomposition& threads, int buffer, const ContactLaw& law, double L, double dt,
+                            ContactMeasurements* measure) {
+  active_isa().kernels->compute_contact_forces(packed, p, list, threads, buffer, law, L, dt, measure);
 }
 
-double integrate(Particles& p, const NeighbourList& list, PackedParticles& packed, int buffer, double L, double dt,
-                 double background_viscosity, Velocities* velocity) {
-  return active_isa().kernels->integrate(p, list, packed, buffer, L, dt, background_viscosity, velocity);
+double integrate(Particles& p, const NeighbourList& list, const Decomposition& threads, PackedParticles& packed,
+                 int buffer, double L, double dt, double background_viscosity, Velocities* velocity) {
+  return active_isa().kernels->integrate(p, list, threads, packed, buffer, L, dt, background_viscosity, velocity);
 }
 
 }  // namespace jamdem

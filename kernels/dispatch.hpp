@@ -22,9 +22,10 @@ namespace jamdem {
 
 // One path's kernels.
 struct KernelTable {
-  void (*compute_contact_forces)(PackedParticles&, Particles&, const NeighbourList&, int, const ContactLaw&, double,
-                                 double, ContactMeasurements*);
-  double (*integrate)(Particles&, const NeighbourList&, PackedParticles&, int, double, double, double, Velocities*);
+  void (*compute_contact_forces)(PackedParticles&, Particles&, const NeighbourList&, const Decomposition&, int,
+                                 const ContactLaw&, double, double, ContactMeasurements*);
+  double (*integrate)(Particles&, const NeighbourList&, const Decomposition&, PackedParticles&, int, double, double,
+                      double, Velocities*);
 };
 
 struct IsaPath {

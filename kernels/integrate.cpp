@@ -45,8 +45,8 @@ constexpr double kAtRest = 0x1p-511;
 inline double at_rest_to_zero(double ds) { return std::abs(ds) < kAtRest ? 0.0 : ds; }
 
 template <bool Measure>
-double step(Particles& p, const NeighbourList& list, PackedParticles& packed, int buffer, double L, double dt,
-            double gamma_b, Velocities* v) {
+double step(Particles& p, const NeighbourList& list, const Decomposition& threads, PackedParticles& packed, int buffer,
+            double L, double dt, double gamma_b, Velocities* v) {
   const double dt2_over_L = dt * dt / L;
   const double v_scale = L / (2 * dt);
   double max2 = 0;
@@ -67,13 +67,13 @@ double step(Particles& p, const NeighbourList& list, PackedParticles& packed, in
   const double* __restrict sx0 = list.sx0.data();
   const double* __restrict sy0 = list.sy0.data();
   const double* __restrict sz0 = list.sz0.data();
-  // This thread's own particles (kernels/particles.hpp), as one SIMD loop
+  // This thread's share of the particles (kernels/decomposition.hpp), as one SIMD loop
   // with its own reductions. The largest displacement does not depend on the
   // order the maxima are taken in (d2 >= 0, never -0); `poison` sums 0 d2,
   // which is 0 unless some d2 is not finite, in any order.
-  const ThreadShare own = list.own();
+  const ThreadShare mine = threads.this_thread();
 #pragma omp simd reduction(max : max2) reduction(+ : poison)
-  for (std::size_t i = own.begin; i < own.end; ++i) {
+  for (std::size_t i = mine.begin; i < mine.end; ++i) {
     const double a = 0.5 * gamma_b * dt * inv_mass[i];
     const double keep = (1 - a) / (1 + a);
     const double push = inv_mass[i] * dt2_over_L / (1 + a);
@@ -100,8 +100,8 @@ double step(Particles& p, const NeighbourList& list, PackedParticles& packed, in
   }
   // Then its exports' new records, for the other threads' next force pass.
   const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
-  const std::vector<std::uint32_t>& exports = packed.exports[t];
-  double* published = packed.published[buffer].data() + PackedParticles::kFields * packed.export_begin[t];
+  const std::vector<std::uint32_t>& exports = threads.exports[t];
+  double* published = packed.published[buffer].data() + PackedParticles::kFields * threads.export_begin[t];
   for (std::size_t e = 0; e < exports.size(); ++e)
     PackedParticles::publish(p, exports[e], published + PackedParticles::kFields * e);
   PackedParticles::publish_done();
@@ -110,10 +110,10 @@ double step(Particles& p, const NeighbourList& list, PackedParticles& packed, in
 
 }  // namespace
 
-double integrate(Particles& p, const NeighbourList& list, PackedParticles& packed, int buffer, double L, double dt,
-                 double background_viscosity, Velocities* velocity) {
-  return velocity ? step<true>(p, list, packed, buffer, L, dt, background_viscosity, velocity)
-                  : step<false>(p, list, packed, buffer, L, dt, background_viscosity, nullptr);
+double integrate(Particles& p, const NeighbourList& list, const Decomposition& threads, PackedParticles& packed,
+                 int buffer, double L, double dt, double background_viscosity, Velocities* velocity) {
+  return velocity ? step<true>(p, list, threads, packed, buffer, L, dt, background_viscosity, velocity)
+                  : step<false>(p, list, threads, packed, buffer, L, dt, background_viscosity, nullptr);
 }
 
 }  // namespace jamdem::JAMDEM_ISA_NS

@@ -41,7 +41,7 @@ struct Velocities {
 // A team function: call it from every thread of a parallel region (or from
 // serial code, for one thread). Each thread moves its own share; it does not
 // wait for the other threads.
-double integrate(Particles& p, const NeighbourList& list, PackedParticles& packed, int buffer, double L, double dt,
-                 double background_viscosity, Velocities* velocity = nullptr);
+double integrate(Particles& p, const NeighbourList& list, const Decomposition& threads, PackedParticles& packed,
+                 int buffer, double L, double dt, double background_viscosity, Velocities* velocity = nullptr);
 
 }  // namespace jamdem

@@ -71,40 +71,14 @@ void keep_within_range(const Particles& p, std::size_t i, const std::vector<std:
   found.resize(at);
 }
 
-// Share boundaries for `team` threads over n particles in whole windows:
-// equal, or in proportion to the speeds the old shares and `busy` measured.
-std::vector<std::size_t> split(std::size_t n, std::size_t team, const NeighbourList& old, const std::vector<double>* busy) {
-  constexpr std::size_t kWindow = NeighbourList::kWindow;
-  const std::size_t windows = (n + kWindow - 1) / kWindow;
-  std::vector<double> speed(team, 1.0);
-  if (busy && old.team == static_cast<int>(team) && old.share.back() == n && busy->size() >= team)
-    for (std::size_t t = 0; t < team; ++t)
-      if ((*busy)[t] > 0 && old.share[t + 1] > old.share[t])
-        speed[t] = static_cast<double>(old.share[t + 1] - old.share[t]) / (*busy)[t];
-  double total = 0;
-  for (double v : speed) total += v;
-  std::vector<std::size_t> share(team + 1, n);
-  share[0] = 0;
-  double sum = 0;
-  std::size_t last = 0;  // the previous boundary, in windows
-  for (std::size_t t = 1; t < team; ++t) {
-    sum += speed[t - 1];
-    std::size_t w = static_cast<std::size_t>(std::llround(sum / total * static_cast<double>(windows)));
-    if (windows >= team) w = std::clamp(w, last + 1, windows - (team - t));  // one window each at least
-    share[t] = std::min(n, w * kWindow);
-    last = w;
-  }
-  return share;
-}
-
 // The phases of a build, each a team function (every thread calls it; it
 // ends with the team in step where the next phase reads what other threads
 // wrote). A thread works on its own share throughout.
 
 // Phase 1, by one thread: the list's contact distances, the cell grid, the
 // particles in Morton order, and the team's shares of them.
-void sort_and_share(Particles& p, double L, double skin, CellGrid& grid, NeighbourList& list, std::size_t team,
-                    const std::vector<double>* busy) {
+void sort_and_share(Particles& p, double L, double skin, CellGrid& grid, NeighbourList& list, Decomposition& threads,
+                    std::size_t team, const std::vector<double>* busy) {
   // The caller's threads have all read the list's margin before the single
   // below rewrites the list, and read p's size only after it has reordered p:
   // a thread reading a vector in the middle of its swap got a torn size and
@@ -120,7 +94,7 @@ void sort_and_share(Particles& p, double L, double skin, CellGrid& grid, Neighbo
     p.permute(morton_order(p, grid));
     fill_cell_starts(p, grid);
     list.offset.assign(p.size() + 1, 0);
-    list.share = split(p.size(), team, list, busy);
+    threads.share = split_shares(p.size(), team, NeighbourList::kWindow, threads, busy);
   }
 }
 
@@ -129,11 +103,11 @@ void sort_and_share(Particles& p, double L, double skin, CellGrid& grid, Neighbo
 // once the offsets are known. (Two passes, count then fill, checked every
 // candidate twice.)
 void list_in_rows(const Particles& p, double L, double skin, const CellGrid& grid, NeighbourList& list,
-                  ThreadShare own) {
+                  ThreadShare mine) {
   thread_local std::vector<std::uint32_t> found, candidates;
   found.clear();
   std::uint32_t candidates_of = NeighbourList::kNoParticle;  // the cell whose candidates those are
-  for (std::size_t i = own.begin; i < own.end; ++i) {
+  for (std::size_t i = mine.begin; i < mine.end; ++i) {
     const std::size_t start = found.size();
     const std::uint32_t cell = grid.rank_of(p.sx[i], p.sy[i], p.sz[i]);
     if (cell != candidates_of) gather_candidates(p, grid, i, candidates), candidates_of = cell;
@@ -150,12 +124,12 @@ void list_in_rows(const Particles& p, double L, double skin, const CellGrid& gri
     std::partial_sum(list.offset.begin(), list.offset.end(), list.offset.begin());
     list.neighbour.resize(list.offset[p.size()]);
   }
-  std::copy(found.begin(), found.end(), list.neighbour.begin() + list.offset[own.begin]);
+  std::copy(found.begin(), found.end(), list.neighbour.begin() + list.offset[mine.begin]);
 #pragma omp barrier
 }
 
 // Phase 3: the sliced-ELL copy of the share's windows (see neighbours.hpp).
-void slice_windows(std::size_t n, NeighbourList& list, ThreadShare own) {
+void slice_windows(std::size_t n, NeighbourList& list, ThreadShare mine) {
   constexpr std::uint32_t kLanes = NeighbourList::kLanes, kWindow = NeighbourList::kWindow;
   const std::size_t blocks = (n + kLanes - 1) / kLanes;
   auto length = [&](std::uint32_t i) { return list.offset[i + 1] - list.offset[i]; };
@@ -164,7 +138,7 @@ void slice_windows(std::size_t n, NeighbourList& list, ThreadShare own) {
     list.lane_particle.assign(blocks * kLanes, NeighbourList::kNoParticle);
     list.block_offset.assign(blocks + 1, 0);
   }
-  for (std::size_t w = own.first_unit(kWindow); w < own.last_unit(kWindow); ++w) {
+  for (std::size_t w = mine.first_unit(kWindow); w < mine.last_unit(kWindow); ++w) {
     const std::size_t window_begin = w * kWindow, window_end = std::min(n, window_begin + kWindow);
     std::uint32_t* lanes = list.lane_particle.data() + window_begin;
     std::iota(lanes, lanes + (window_end - window_begin), static_cast<std::uint32_t>(window_begin));
@@ -179,7 +153,7 @@ void slice_windows(std::size_t n, NeighbourList& list, ThreadShare own) {
     std::partial_sum(list.block_offset.begin(), list.block_offset.end(), list.block_offset.begin());
     list.sliced.resize(list.block_offset[blocks]);
   }
-  for (std::size_t b = own.first_unit(kLanes); b < own.last_unit(kLanes); ++b) {
+  for (std::size_t b = mine.first_unit(kLanes); b < mine.last_unit(kLanes); ++b) {
     const std::uint32_t rows = (list.block_offset[b + 1] - list.block_offset[b]) / kLanes;
     const std::uint32_t longest = list.lane_particle[b * kLanes];  // lane 0: always a particle
     for (std::uint32_t l = 0; l < kLanes; ++l) {
@@ -194,35 +168,35 @@ void slice_windows(std::size_t n, NeighbourList& list, ThreadShare own) {
 
 // Phase 4: the share's sliced entries into this thread's record indices,
 // collecting its ghosts in the order they first appear.
-void remap_to_records(std::size_t n, std::size_t team, NeighbourList& list, ThreadShare own) {
+void remap_to_records(std::size_t n, std::size_t team, NeighbourList& list, Decomposition& threads, ThreadShare mine) {
   constexpr std::uint32_t kLanes = NeighbourList::kLanes;
 #pragma omp single
-  list.ghosts.assign(team, {});
-  std::vector<std::uint32_t>& ghosts = list.ghosts[static_cast<std::size_t>(omp_get_thread_num())];
+  threads.ghosts.assign(team, {});
+  std::vector<std::uint32_t>& ghosts = threads.ghosts[static_cast<std::size_t>(omp_get_thread_num())];
   thread_local std::vector<std::uint32_t> slot;  // particle -> its ghost slot + 1 (0: none yet); zero between builds
   slot.resize(n);
-  const std::size_t first_block = own.first_unit(kLanes), last_block = own.last_unit(kLanes);
+  const std::size_t first_block = mine.first_unit(kLanes), last_block = mine.last_unit(kLanes);
   for (std::uint32_t e = list.block_offset[first_block]; e < list.block_offset[last_block]; ++e) {
     const std::uint32_t j = list.sliced[e];
-    if (j >= own.begin && j < own.end) {
-      list.sliced[e] = static_cast<std::uint32_t>(j - own.begin);
+    if (j >= mine.begin && j < mine.end) {
+      list.sliced[e] = static_cast<std::uint32_t>(j - mine.begin);
       continue;
     }
     if (slot[j] == 0) {
       ghosts.push_back(j);
       slot[j] = static_cast<std::uint32_t>(ghosts.size());
     }
-    list.sliced[e] = static_cast<std::uint32_t>(own.size() + slot[j] - 1);
+    list.sliced[e] = static_cast<std::uint32_t>(mine.size() + slot[j] - 1);
   }
   for (std::uint32_t j : ghosts) slot[j] = 0;  // (zeroing all n entries was O(n) per thread)
 #pragma omp barrier
 }
 
-// Phase 5, by one thread: what the rebuild rule measures from.
-void record_build(const Particles& p, double L, std::size_t team, NeighbourList& list) {
+// Phase 6, by one thread: what the rebuild rule measures from.
+void record_build(const Particles& p, double L, std::size_t team, NeighbourList& list, Decomposition& threads) {
 #pragma omp single
   {
-    list.team = static_cast<int>(team);
+    threads.team = static_cast<int>(team);
     list.sx0 = p.sx;
     list.sy0 = p.sy;
     list.sz0 = p.sz;
@@ -234,15 +208,16 @@ void record_build(const Particles& p, double L, std::size_t team, NeighbourList&
 }  // namespace
 
 void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, NeighbourList& list,
-                        const std::vector<double>* busy) {
+                        Decomposition& threads, const std::vector<double>* busy) {
   const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
-  sort_and_share(p, L, skin, grid, list, team, busy);
+  sort_and_share(p, L, skin, grid, list, threads, team, busy);
   const std::size_t n = p.size();
-  const ThreadShare own = list.own();
-  list_in_rows(p, L, skin, grid, list, own);
-  slice_windows(n, list, own);
-  remap_to_records(n, team, list, own);
-  record_build(p, L, team, list);
+  const ThreadShare mine = threads.this_thread();
+  list_in_rows(p, L, skin, grid, list, mine);
+  slice_windows(n, list, mine);
+  remap_to_records(n, team, list, threads, mine);
+  plan_exchange(n, threads);  // phase 5: exports and the ghosts' published records
+  record_build(p, L, team, list, threads);
 }
 
 }  // namespace jamdem

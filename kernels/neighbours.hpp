@@ -17,25 +17,14 @@
 // whose worst case is the largest sigma under compression (lambda < 1) and
 // the smallest under expansion. So the list stays exact until 2 D exceeds
 // that margin; compression eats the skin at a rate sigma_max |d lambda|.
-#include <omp.h>
-
 #include <cstdint>
 #include <vector>
 
 #include "kernels/cells.hpp"
+#include "kernels/decomposition.hpp"
 #include "kernels/particles.hpp"
 
 namespace jamdem {
-
-// A run of particles [begin, end), as a thread's share of them. It begins
-// on a window boundary, or is empty and begins at the end of all particles.
-struct ThreadShare {
-  std::size_t begin, end;
-  std::size_t size() const { return end - begin; }
-  // Its blocks (or windows) of `unit` particles, a divisor of the window: [first, last).
-  std::size_t first_unit(std::size_t unit) const { return (begin + unit - 1) / unit; }
-  std::size_t last_unit(std::size_t unit) const { return (end + unit - 1) / unit; }
-};
 
 struct NeighbourList {
   std::vector<std::uint32_t> offset;     // particle i's neighbours: [offset[i], offset[i+1])
@@ -50,29 +39,13 @@ struct NeighbourList {
   // (r = 0 adds nothing). Each particle's sum order is still its list order.
   // Entries index the records of the thread that owns the block
   // (kernels/packed_particles.hpp): i - share.begin for a particle i of its
-  // share, share.size() + g for its ghost g.
+  // share, share.size() + g for its ghost g (kernels/decomposition.hpp).
   static constexpr std::uint32_t kLanes = 8;
   static constexpr std::uint32_t kWindow = 64;
   static constexpr std::uint32_t kNoParticle = ~std::uint32_t{0};
   std::vector<std::uint32_t> lane_particle;
   std::vector<std::uint32_t> block_offset;
   std::vector<std::uint32_t> sliced;
-  // The team the list was built for; each thread's share of the particles,
-  // thread t owning [share[t], share[t + 1]), a run of whole windows; and
-  // for each thread the other threads' particles its blocks name (its
-  // ghosts). Every pass of a step works on the thread's share: each core
-  // then works on data it wrote itself. Where cores are far apart (this
-  // project's two vCPUs: a cache line takes ~200 ns to move from one to the
-  // other) that decides the speed: handing work out to whichever thread came
-  // free made two threads slower than one (bench/README.md, step 14).
-  int team = 0;
-  std::vector<std::size_t> share;
-  std::vector<std::vector<std::uint32_t>> ghosts;
-  // The calling thread's share.
-  ThreadShare own() const {
-    const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
-    return {share[t], share[t + 1]};
-  }
   AlignedVector<double> sx0, sy0, sz0;   // reduced positions at the build
   double box_at_build = 0;
   double skin = 0;         // absolute skin length
@@ -85,7 +58,8 @@ struct NeighbourList {
   double displacement_margin(double L) const;
 };
 
-// Sort the particles into Morton order of the cell grid, then build the list.
+// Sort the particles into Morton order of the cell grid, split them among
+// the team (`threads`: shares, ghosts and exports), then build the list.
 // Systems too small for three cells per axis are listed by brute force. The
 // box must exceed twice the largest interaction range (the caller checks).
 // A team function: call it from every thread of a parallel region (or from
@@ -93,11 +67,9 @@ struct NeighbourList {
 // integration passes must then run on the same team.
 //
 // The shares are equal, unless `busy` gives each thread's compute time since
-// the last build by the same team: then each thread's new share is in
-// proportion to its measured speed (its old share over its busy time), so
-// that a slower core gets fewer particles (bench/README.md, step 18). Which
-// thread computes a particle changes no bit of any result.
+// the last build by the same team (split_shares). Which thread computes a
+// particle changes no bit of any result.
 void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, NeighbourList& list,
-                        const std::vector<double>* busy = nullptr);
+                        Decomposition& threads, const std::vector<double>* busy = nullptr);
 
 }  // namespace jamdem

@@ -5,8 +5,8 @@
 // scattered loads (bench/README.md, step 9).
 //
 // Each thread has its own record array: first the particles of its share
-// (NeighbourList::share), in memory order, then "ghosts", the other
-// threads' particles that its lists name (NeighbourList::ghosts). Each force
+// (kernels/decomposition.hpp), in memory order, then its ghosts, the other
+// threads' particles that its lists name. Each force
 // pass first copies them afresh: its share from the particle arrays, which
 // only this thread writes, and its ghosts from the records their owners
 // published. On this project's host, two threads reading one shared array
@@ -27,7 +27,7 @@
 #include <immintrin.h>
 #endif
 
-#include "kernels/neighbours.hpp"
+#include "kernels/decomposition.hpp"
 #include "kernels/particles.hpp"
 
 namespace jamdem {
@@ -35,20 +35,16 @@ namespace jamdem {
 struct PackedParticles {
   enum Field { kSx, kSy, kSz, kDiameter, kDsx, kDsy, kDsz, kFields = 8 };
   std::vector<AlignedVector<double>> local;  // thread t's records: its share, then its ghosts
-  std::vector<std::vector<std::uint32_t>> exports;  // thread t's particles that others' lists name, ascending
-  std::vector<std::size_t> export_begin;   // thread t publishes records [export_begin[t], export_begin[t + 1])
-  std::vector<std::vector<std::uint32_t>> ghost_record;  // thread t's ghost g is published record ghost_record[t][g]
-  AlignedVector<double> published[2];      // the exports' records, by step parity
-  std::vector<std::uint32_t> record_of;    // an exported particle's published record
+  AlignedVector<double> published[2];      // the exports' records, by step parity (Decomposition::export_begin)
 
-  // Size each thread's records for `list`, which this team built, find its
-  // exports and publish them from p into buffer `buffer`, the one the next
-  // force pass reads. A team function: when it returns, every thread's
-  // exports are published.
-  void resize(const Particles& p, const NeighbourList& list, int buffer);
+  // Size each thread's records for `threads`, which this team built, and
+  // publish its exports from p into buffer `buffer`, the one the next force
+  // pass reads. A team function: when it returns, every thread's exports
+  // are published.
+  void resize(const Particles& p, const Decomposition& threads, int buffer);
   // Copy the calling thread's share from p and its ghosts from buffer
   // `buffer` into its records. Writes only the thread's own records.
-  void refresh(const Particles& p, const NeighbourList& list, int buffer);
+  void refresh(const Particles& p, const Decomposition& threads, int buffer);
   // The calling thread's records, indexed as its sliced list entries are.
   const double* records() const { return local[static_cast<std::size_t>(omp_get_thread_num())].data(); }
 

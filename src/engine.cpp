@@ -98,12 +98,12 @@ void Engine::run(std::int64_t count, bool measure_last) {
       // A list built by another team (the thread count changed) has the
       // other team's shares and ghosts: build it again (no bit depends on
       // when lists are built).
-      if (list_.builds == 0 || list_.team != team || republish_ || 2 * moved >= list_.displacement_margin(L)) {
+      if (list_.builds == 0 || threads_.team != team || republish_ || 2 * moved >= list_.displacement_margin(L)) {
         std::vector<double> busy(static_cast<std::size_t>(team));
         for (int t = 0; t < team; ++t) busy[static_cast<std::size_t>(t)] = tallies_[static_cast<std::size_t>(t)].busy;
-        rebuild_neighbours(state_.particles, L, skin_, grid_, list_, &busy);
+        rebuild_neighbours(state_.particles, L, skin_, grid_, list_, threads_, &busy);
         mine.busy = 0;
-        packed_.resize(state_.particles, list_, buffer);  // this team's shares, ghosts and exports
+        packed_.resize(state_.particles, threads_, buffer);  // this team's records, its exports published
 #pragma omp single
         {
           contacts_.resize(state_.particles.size(), list_.entries());
@@ -113,12 +113,14 @@ void Engine::run(std::int64_t count, bool measure_last) {
       }
       const bool measure = measure_last && k == count - 1;
       const double start = omp_get_wtime();
-      compute_contact_forces(packed_, state_.particles, list_, buffer, law_, L, dt_, measure ? &contacts_ : nullptr);
+      compute_contact_forces(packed_, state_.particles, list_, threads_, buffer, law_, L, dt_,
+                             measure ? &contacts_ : nullptr);
       if (measure) step_barrier_.wait(team);  // the measurement read the other shares' particles
       // The force pass read only records the other threads published for
       // this step: a thread may move its own particles at once.
       mine.moved2[next] =
-          integrate(state_.particles, list_, packed_, next, L, dt_, background_viscosity_, measure ? &velocity_ : nullptr);
+          integrate(state_.particles, list_, threads_, packed_, next, L, dt_, background_viscosity_,
+                    measure ? &velocity_ : nullptr);
       // this thread's compute time, the measuring step's wait included: the measure of its speed
       mine.busy += omp_get_wtime() - start;
       step_barrier_.wait(team);

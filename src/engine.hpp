@@ -69,6 +69,7 @@ class Engine {
   double skin_;
   CellGrid grid_;
   NeighbourList list_;
+  Decomposition threads_;     // the team's shares, ghosts and exports, built with the list
   TeamBarrier step_barrier_;  // the barrier that ends a step
   PackedParticles packed_;  // the force pass's per-thread records, sized at each list build
   ContactMeasurements contacts_;

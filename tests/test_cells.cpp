@@ -77,25 +77,26 @@ TEST(Shares, FollowTheThreadsMeasuredSpeedsInWholeWindows) {
   const double L = st.box_length(profile.dt());
   CellGrid grid;
   NeighbourList list;
+  Decomposition threads;
   const auto build = [&](int team, const std::vector<double>* busy) {
 #pragma omp parallel num_threads(team)
-    rebuild_neighbours(st.particles, L, 0.1, grid, list, busy);
+    rebuild_neighbours(st.particles, L, 0.1, grid, list, threads, busy);
   };
   const std::size_t n = st.particles.size(), window = NeighbourList::kWindow;
   build(2, nullptr);
-  ASSERT_EQ(list.share, (std::vector<std::size_t>{0, 1024, n}));  // 32 windows: 16 each
+  ASSERT_EQ(threads.share, (std::vector<std::size_t>{0, 1024, n}));  // 32 windows: 16 each
   const std::vector<double> busy{1.0, 3.0};                          // thread 1 three times slower
   build(2, &busy);
-  ASSERT_EQ(list.share.size(), 3u);
-  EXPECT_EQ(list.share[1] % window, 0u);
-  EXPECT_NEAR(static_cast<double>(list.share[1]) / n, 0.75, 0.02);
+  ASSERT_EQ(threads.share.size(), 3u);
+  EXPECT_EQ(threads.share[1] % window, 0u);
+  EXPECT_NEAR(static_cast<double>(threads.share[1]) / n, 0.75, 0.02);
   build(3, &busy);  // another team: equal again (busy is of the old team)
-  EXPECT_EQ(list.share, (std::vector<std::size_t>{0, 704, 1344, n}));  // 32 windows: 11, 10, 11
+  EXPECT_EQ(threads.share, (std::vector<std::size_t>{0, 704, 1344, n}));  // 32 windows: 11, 10, 11
   st.particles.resize(100);  // two windows for three threads
   build(3, nullptr);
-  EXPECT_EQ(list.share.front(), 0u);
-  EXPECT_EQ(list.share.back(), 100u);
-  EXPECT_TRUE(std::is_sorted(list.share.begin(), list.share.end()));
+  EXPECT_EQ(threads.share.front(), 0u);
+  EXPECT_EQ(threads.share.back(), 100u);
+  EXPECT_TRUE(std::is_sorted(threads.share.begin(), threads.share.end()));
 }
 
 }  // namespace

@@ -94,12 +94,13 @@ TEST(ContactForces, AreTheScalarPairLawSummedInListOrderToTheBit) {
       const ContactLaw& law = pk.engine.law();
       CellGrid grid;
       NeighbourList list;
+      Decomposition threads;
       PackedParticles packed;
 #pragma omp parallel num_threads(team)
       {
-        rebuild_neighbours(p, L, skin, grid, list);
-        packed.resize(p, list, 0);
-        compute_contact_forces(packed, p, list, 0, law, L, dt);
+        rebuild_neighbours(p, L, skin, grid, list, threads);
+        packed.resize(p, threads, 0);
+        compute_contact_forces(packed, p, list, threads, 0, law, L, dt);
       }
       std::size_t rows_of_four = 0, pair_left = 0, odd_rows = 0, ghosts = 0;  // every path of the kernel must run
       for (std::size_t b = 0; b + 1 < list.block_offset.size(); ++b) {
@@ -108,8 +109,8 @@ TEST(ContactForces, AreTheScalarPairLawSummedInListOrderToTheBit) {
         pair_left += rows % 4 >= 2;
         odd_rows += rows % 2;
       }
-      for (const auto& g : list.ghosts) ghosts += g.size();
-      ASSERT_EQ(list.team, team);
+      for (const auto& g : threads.ghosts) ghosts += g.size();
+      ASSERT_EQ(threads.team, team);
       ASSERT_GT(rows_of_four, 0u);
       ASSERT_GT(pair_left, 0u);
       ASSERT_GT(odd_rows, 0u);
