@@ -2,7 +2,7 @@
 // Part of kernels/contact_forces.cpp (compiled for x86-64-v3), which includes
 // it in the ISA's namespace: the force kernel with explicit AVX2 vectors, the
 // 8 lanes of a block in two 256-bit halves. The auto-vectorised portable loop
-// ran 3.2x slower than the AVX-512 kernel here: AVX2 has no gather GCC
+// was several times slower than the AVX-512 kernel: AVX2 has no gather GCC
 // will use, so it loaded each lane's seven fields one double at a time
 // (bench/README.md, "ISA paths"). Here the records are loaded 16 bytes
 // at a time and transposed, as the AVX-512 kernel does with whole records,

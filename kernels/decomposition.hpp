@@ -14,10 +14,10 @@
 // reads its ghosts from what their owners published
 // (kernels/packed_particles.hpp): the ghost exchange of an MPI code, by
 // plain copies. A core then writes only data it owns and reads another's
-// only from the compact published buffer. Where cores are far apart (this
-// project's two vCPUs: a cache line takes ~200 ns to move from one to the
-// other) that decides the speed: handing work out to whichever thread came
-// free made two threads slower than one (bench/README.md, step 14).
+// only from the compact published buffer. Where cores are far apart (a
+// cache line moving between them costs hundreds of nanoseconds on the hosts
+// of bench/README.md) that decides the speed: handing work out to whichever
+// thread came free made two threads slower than one (bench/README.md, step 14).
 //
 // Which thread computes a particle changes no bit of any result: each
 // particle's sums run in its list order whoever computes them.

@@ -9,8 +9,9 @@
 // threads' particles that its lists name. Each force
 // pass first copies them afresh: its share from the particle arrays, which
 // only this thread writes, and its ghosts from the records their owners
-// published. On this project's host, two threads reading one shared array
-// which the integration had rewritten ran the force loop at half speed
+// published: a line that one core has just rewritten costs the other core a
+// transfer between them, and two threads reading one shared array which the
+// integration had rewritten ran the force loop at half speed
 // (bench/README.md, step 15). It is the ghost-atom exchange of a
 // domain-decomposed MPI code, done by plain copies.
 //
@@ -56,9 +57,9 @@ struct PackedParticles {
   // The same into a published record (64-byte aligned) with streaming
   // stores, which write the line without first fetching it: the line was
   // last read by another core, and a plain store would wait on taking it
-  // back from there (step 19: these waits made the integration 35% slower on
-  // two threads). Call publish_done() after the last, before the barrier
-  // that makes the records visible: streaming stores are weakly ordered.
+  // back from there (bench/README.md, step 19). Call publish_done() after
+  // the last, before the barrier that makes the records visible: streaming
+  // stores are weakly ordered.
   static void publish(const Particles& p, std::size_t i, double* to) {
 #if defined(__AVX512F__)
     _mm512_stream_pd(to, _mm512_set_pd(0, p.dsz[i], p.dsy[i], p.dsx[i], p.diameter[i], p.sz[i], p.sy[i], p.sx[i]));

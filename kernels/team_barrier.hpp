@@ -1,9 +1,9 @@
 #pragma once
 // The barrier that ends a step. An OpenMP barrier costs a futex system call
-// each time in GCC's libgomp, even for a team of one: 1.2 to 1.6 us on this
-// project's host, then two a step, 5-10% of a step at N = 1000
-// (bench/README.md, step 17). This one spins on a shared counter, costs
-// nothing for one thread, and yields the core once it has waited longer than
+// each time in GCC's libgomp, even for a team of one, a visible part of a
+// step at N = 1000 (bench/README.md, step 17). This one spins on a shared
+// counter, costs nothing for one thread, and yields the core once it has
+// waited longer than
 // a step's usual imbalance (some tens of us), at once where the team has
 // more threads than the machine has cores or OMP_WAIT_POLICY is passive:
 // there a descheduled team-mate needs the core (ctest -j2 runs tests of
@@ -47,7 +47,7 @@ class TeamBarrier {
   }
 
  private:
-  static constexpr long kSpinsBeforeYield = 1024;  // ~90 us here (a pause is ~90 ns on Zen 5)
+  static constexpr long kSpinsBeforeYield = 1024;  // some tens of us (bench/README.md, step 17)
   alignas(64) std::atomic<int> arrived_{0};
   alignas(64) std::atomic<unsigned> generation_{0};
 };
