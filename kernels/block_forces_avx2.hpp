@@ -18,7 +18,6 @@
 namespace jamdem::JAMDEM_ISA_NS {
 namespace {
 
-using P = PackedParticles;
 constexpr std::uint32_t W = NeighbourList::kLanes;
 
 // Fields of the records index[0..3] (8 doubles each), one lane per record:
@@ -27,7 +26,7 @@ constexpr std::uint32_t W = NeighbourList::kLanes;
 // another, then unpacked.
 inline void load_fields(const double* records, const std::uint32_t* index, __m256d field[8]) {
   const double* r[4];
-  for (int l = 0; l < 4; ++l) r[l] = records + std::size_t{P::kFields} * index[l];
+  for (int l = 0; l < 4; ++l) r[l] = records + std::size_t{Record::kFields} * index[l];
   for (int f = 0; f < 8; f += 2) {
     const __m256d a = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_load_pd(r[0] + f)), _mm_load_pd(r[2] + f), 1);
     const __m256d b = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_load_pd(r[1] + f)), _mm_load_pd(r[3] + f), 1);

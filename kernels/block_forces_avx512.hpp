@@ -12,7 +12,6 @@
 namespace jamdem::JAMDEM_ISA_NS {
 namespace {
 
-using P = PackedParticles;
 constexpr std::uint32_t W = NeighbourList::kLanes;
 
 // GCC 12 warns inside its own avx512fintrin.h, whose masked intrinsics start
@@ -51,7 +50,7 @@ inline void transpose8(__m512d r[8]) {
 
 // The 8 records of index[0..7], transposed into fields.
 inline void load_fields(const double* records, const std::uint32_t* index, __m512d field[8]) {
-  for (std::uint32_t l = 0; l < W; ++l) field[l] = _mm512_load_pd(records + std::size_t{P::kFields} * index[l]);
+  for (std::uint32_t l = 0; l < W; ++l) field[l] = _mm512_load_pd(records + std::size_t{Record::kFields} * index[l]);
   transpose8(field);
 }
 

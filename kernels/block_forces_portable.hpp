@@ -10,7 +10,6 @@
 namespace jamdem::JAMDEM_ISA_NS {
 namespace {
 
-using P = PackedParticles;
 constexpr std::uint32_t W = NeighbourList::kLanes;
 
 // Block b: GCC vectorises the lane loop. Two rows go through it at once,
@@ -20,23 +19,23 @@ void block_forces(const double* records, const NeighbourList& list, std::size_t 
                   const ForceConstants& law, Particles& p) {
   alignas(64) double fx[W] = {}, fy[W] = {}, fz[W] = {};
   alignas(64) double tx[2 * W], ty[2 * W], tz[2 * W];
-  alignas(64) double own[P::kFields][2 * W];  // the lanes' fields, twice over for two rows
+  alignas(64) double own[Record::kFields][2 * W];  // the lanes' fields, twice over for two rows
   const std::uint32_t* lane = list.lane_particle.data() + b * W;
   for (std::uint32_t l = 0; l < 2 * W; ++l) {
     const std::uint32_t i = lane[l % W] != NeighbourList::kNoParticle ? lane[l % W] : lane[0];  // spare lanes copy lane 0
-    for (int f = 0; f < P::kFields; ++f) own[f][l] = records[P::kFields * (i - first) + f];
+    for (int f = 0; f < Record::kFields; ++f) own[f][l] = records[Record::kFields * (i - first) + f];
   }
   const double* __restrict r = records;
   const std::uint32_t* __restrict js = list.sliced.data();
   const auto add_rows = [&](std::uint32_t e, std::uint32_t rows) {
 #pragma omp simd aligned(tx, ty, tz : 64)
     for (std::uint32_t l = 0; l < rows * W; ++l) {
-      const std::size_t j = std::size_t{P::kFields} * js[e + l];
-      const PairContact pc = pair_contact(own[P::kSx][l], own[P::kSy][l], own[P::kSz][l], own[P::kDsx][l],
-                                          own[P::kDsy][l], own[P::kDsz][l], 0.5 * own[P::kDiameter][l],
-                                          r[j + P::kSx], r[j + P::kSy], r[j + P::kSz], r[j + P::kDsx],
-                                          r[j + P::kDsy], r[j + P::kDsz], r[j + P::kDiameter], law.L, law.v_scale,
-                                          law.k, law.gamma);
+      const std::size_t j = std::size_t{Record::kFields} * js[e + l];
+      const PairContact pc =
+          pair_contact(own[Record::sx][l], own[Record::sy][l], own[Record::sz][l], own[Record::dsx][l],
+                       own[Record::dsy][l], own[Record::dsz][l], 0.5 * own[Record::diameter][l], r[j + Record::sx],
+                       r[j + Record::sy], r[j + Record::sz], r[j + Record::dsx], r[j + Record::dsy],
+                       r[j + Record::dsz], r[j + Record::diameter], law.L, law.v_scale, law.k, law.gamma);
       tx[l] = pc.f_over_r * pc.x;
       ty[l] = pc.f_over_r * pc.y;
       tz[l] = pc.f_over_r * pc.z;

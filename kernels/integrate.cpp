@@ -101,9 +101,9 @@ double step(Particles& p, const NeighbourList& list, const Decomposition& thread
   // Then its exports' new records, for the other threads' next force pass.
   const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
   const std::vector<std::uint32_t>& exports = threads.exports[t];
-  double* published = packed.published[buffer].data() + PackedParticles::kFields * threads.export_begin[t];
+  double* published = packed.published[buffer].data() + Record::kFields * threads.export_begin[t];
   for (std::size_t e = 0; e < exports.size(); ++e)
-    PackedParticles::publish(p, exports[e], published + PackedParticles::kFields * e);
+    PackedParticles::publish(p, exports[e], published + Record::kFields * e);
   PackedParticles::publish_done();
   return poison == 0 ? max2 : std::numeric_limits<double>::quiet_NaN();
 }

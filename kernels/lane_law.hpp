@@ -25,19 +25,18 @@ struct LawRegisters {  // the law's constants in every lane
 template <class V, int H, class Own, class Sum>
 inline void add_lane_law(Own own, const typename V::Reg (&j)[H][8], const LawRegisters<V>& c, Sum sum) {
   using R = typename V::Reg;
-  using P = PackedParticles;
   R x[H], y[H], z[H], sigma[H], r2[H], half_r2[H], inv_r[H], f_over_r[H];
   typename V::Mask touching[H];
   for (int u = 0; u < H; ++u) {  // L minimum_image(s_i - s_j)
-    x[u] = V::sub(own(u)[P::kSx], j[u][P::kSx]);
-    y[u] = V::sub(own(u)[P::kSy], j[u][P::kSy]);
-    z[u] = V::sub(own(u)[P::kSz], j[u][P::kSz]);
+    x[u] = V::sub(own(u)[Record::sx], j[u][Record::sx]);
+    y[u] = V::sub(own(u)[Record::sy], j[u][Record::sy]);
+    z[u] = V::sub(own(u)[Record::sz], j[u][Record::sz]);
     x[u] = V::mul(c.L, V::sub(x[u], V::rint(x[u])));
     y[u] = V::mul(c.L, V::sub(y[u], V::rint(y[u])));
     z[u] = V::mul(c.L, V::sub(z[u], V::rint(z[u])));
   }
   for (int u = 0; u < H; ++u) {
-    sigma[u] = V::add(V::mul(c.half, own(u)[P::kDiameter]), V::mul(c.half, j[u][P::kDiameter]));
+    sigma[u] = V::add(V::mul(c.half, own(u)[Record::diameter]), V::mul(c.half, j[u][Record::diameter]));
     r2[u] = V::add(V::add(V::mul(x[u], x[u]), V::mul(y[u], y[u])), V::mul(z[u], z[u]));
     touching[u] = V::touching(r2[u], V::mul(sigma[u], sigma[u]));
   }
@@ -50,9 +49,9 @@ inline void add_lane_law(Own own, const typename V::Reg (&j)[H][8], const LawReg
       inv_r[u] = V::mul(inv_r[u], V::sub(c.three_halves, V::mul(V::mul(half_r2[u], inv_r[u]), inv_r[u])));
   for (int u = 0; u < H; ++u) {
     const R overlap = V::sub(sigma[u], V::mul(r2[u], inv_r[u]));
-    const R du = V::sub(own(u)[P::kDsx], j[u][P::kDsx]);
-    const R dv = V::sub(own(u)[P::kDsy], j[u][P::kDsy]);
-    const R dw = V::sub(own(u)[P::kDsz], j[u][P::kDsz]);
+    const R du = V::sub(own(u)[Record::dsx], j[u][Record::dsx]);
+    const R dv = V::sub(own(u)[Record::dsy], j[u][Record::dsy]);
+    const R dw = V::sub(own(u)[Record::dsz], j[u][Record::dsz]);
     const R vn_r = V::mul(c.v_scale, V::add(V::add(V::mul(du, x[u]), V::mul(dv, y[u])), V::mul(dw, z[u])));
     const R damping = V::mul(V::mul(c.gamma, vn_r), inv_r[u]);
     f_over_r[u] = V::mul_if(touching[u], V::sub(V::mul(c.k, overlap), damping), inv_r[u]);

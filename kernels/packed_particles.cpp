@@ -9,12 +9,12 @@ void PackedParticles::resize(const Particles& p, const Decomposition& threads, i
 #pragma omp single
   {
     local.resize(team);
-    for (auto& b : published) b.resize(kFields * threads.published_records());
+    for (auto& b : published) b.resize(Record::kFields * threads.published_records());
   }
-  local[t].resize(kFields * (threads.this_thread().size() + threads.ghosts[t].size()));
+  local[t].resize(Record::kFields * (threads.this_thread().size() + threads.ghosts[t].size()));
   const std::vector<std::uint32_t>& exports = threads.exports[t];
-  double* to = published[buffer].data() + kFields * threads.export_begin[t];
-  for (std::size_t e = 0; e < exports.size(); ++e) pack(p, exports[e], to + kFields * e);
+  double* to = published[buffer].data() + Record::kFields * threads.export_begin[t];
+  for (std::size_t e = 0; e < exports.size(); ++e) pack(p, exports[e], to + Record::kFields * e);
 #pragma omp barrier
 }
 
@@ -22,12 +22,12 @@ void PackedParticles::refresh(const Particles& p, const Decomposition& threads, 
   const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
   const ThreadShare mine = threads.this_thread();
   double* __restrict r = local[t].data();
-  for (std::size_t i = mine.begin; i < mine.end; ++i) pack(p, i, r + kFields * (i - mine.begin));
-  r += kFields * mine.size();
+  for (std::size_t i = mine.begin; i < mine.end; ++i) pack(p, i, r + Record::kFields * (i - mine.begin));
+  r += Record::kFields * mine.size();
   const double* __restrict from = published[buffer].data();
   const std::vector<std::uint32_t>& source = threads.ghost_record[t];
   for (std::size_t g = 0; g < source.size(); ++g)
-    std::copy_n(from + std::size_t{kFields} * source[g], kFields, r + kFields * g);
+    std::copy_n(from + std::size_t{Record::kFields} * source[g], Record::kFields, r + Record::kFields * g);
 }
 
 }  // namespace jamdem

@@ -22,6 +22,7 @@
 // step 19). There are two buffers, one per step parity: the force pass of
 // step n reads buffer n % 2 while a thread that is ahead already integrates
 // step n and publishes into the other, so a step needs one barrier, not two.
+#include <utility>
 #include <vector>
 
 #if defined(__x86_64__)
@@ -33,8 +34,40 @@
 
 namespace jamdem {
 
+// The slots of a record, from the field table (kernels/particles.hpp):
+// Record::sx is sx's place in a record (-1 for a field no record holds).
+struct Record {
+  enum Slot : int {
+#define JAMDEM_SLOT(name, type, slot, checkpointed) name = slot,
+    JAMDEM_PARTICLE_FIELDS(JAMDEM_SLOT)
+#undef JAMDEM_SLOT
+  };
+  static constexpr int kFields = 8;  // doubles a record: one 64-byte line, the unused slots 0
+  // No two fields in one slot, and every slot in the line.
+  static constexpr bool valid() {
+    int used[kFields] = {};
+#define JAMDEM_COUNT(name, type, slot, checkpointed) \
+  if (slot >= kFields || slot < -1) return false;    \
+  if (slot >= 0 && used[slot]++) return false;
+    JAMDEM_PARTICLE_FIELDS(JAMDEM_COUNT)
+#undef JAMDEM_COUNT
+    return true;
+  }
+
+  // Slot `S` of particle i's record, from p.
+  template <int S>
+  [[gnu::always_inline]] static double value(const Particles& p, std::size_t i) {
+#define JAMDEM_VALUE(name, type, slot, checkpointed) \
+  if constexpr (slot == S) return p.name[i];          \
+  else
+    JAMDEM_PARTICLE_FIELDS(JAMDEM_VALUE)
+#undef JAMDEM_VALUE
+    return 0.0;  // an unused slot
+  }
+};
+static_assert(Record::valid(), "two fields in one record slot, or a slot outside the record");
+
 struct PackedParticles {
-  enum Field { kSx, kSy, kSz, kDiameter, kDsx, kDsy, kDsz, kFields = 8 };
   std::vector<AlignedVector<double>> local;  // thread t's records: its share, then its ghosts
   AlignedVector<double> published[2];      // the exports' records, by step parity (Decomposition::export_begin)
 
@@ -51,8 +84,9 @@ struct PackedParticles {
 
   // Particle i's record, from p.
   static void pack(const Particles& p, std::size_t i, double* __restrict to) {
-    to[kSx] = p.sx[i], to[kSy] = p.sy[i], to[kSz] = p.sz[i], to[kDiameter] = p.diameter[i];
-    to[kDsx] = p.dsx[i], to[kDsy] = p.dsy[i], to[kDsz] = p.dsz[i], to[kFields - 1] = 0;
+    [&]<int... S>(std::integer_sequence<int, S...>) {
+      ((to[S] = Record::value<S>(p, i)), ...);
+    }(std::make_integer_sequence<int, Record::kFields>{});
   }
   // The same into a published record (64-byte aligned) with streaming
   // stores, which write the line without first fetching it: the line was
@@ -61,13 +95,16 @@ struct PackedParticles {
   // the last, before the barrier that makes the records visible: streaming
   // stores are weakly ordered.
   static void publish(const Particles& p, std::size_t i, double* to) {
+    static_assert(Record::kFields == 8, "a record is one 512-bit store, or four 128-bit ones");
 #if defined(__AVX512F__)
-    _mm512_stream_pd(to, _mm512_set_pd(0, p.dsz[i], p.dsy[i], p.dsx[i], p.diameter[i], p.sz[i], p.sy[i], p.sx[i]));
+    _mm512_stream_pd(to, _mm512_set_pd(Record::value<7>(p, i), Record::value<6>(p, i), Record::value<5>(p, i),
+                                       Record::value<4>(p, i), Record::value<3>(p, i), Record::value<2>(p, i),
+                                       Record::value<1>(p, i), Record::value<0>(p, i)));
 #elif defined(__x86_64__)
-    _mm_stream_pd(to + kSx, _mm_set_pd(p.sy[i], p.sx[i]));
-    _mm_stream_pd(to + kSz, _mm_set_pd(p.diameter[i], p.sz[i]));
-    _mm_stream_pd(to + kDsx, _mm_set_pd(p.dsy[i], p.dsx[i]));
-    _mm_stream_pd(to + kDsz, _mm_set_pd(0, p.dsz[i]));
+    _mm_stream_pd(to + 0, _mm_set_pd(Record::value<1>(p, i), Record::value<0>(p, i)));
+    _mm_stream_pd(to + 2, _mm_set_pd(Record::value<3>(p, i), Record::value<2>(p, i)));
+    _mm_stream_pd(to + 4, _mm_set_pd(Record::value<5>(p, i), Record::value<4>(p, i)));
+    _mm_stream_pd(to + 6, _mm_set_pd(Record::value<7>(p, i), Record::value<6>(p, i)));
 #else
     pack(p, i, to);
 #endif

@@ -13,6 +13,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <new>
+#include <type_traits>
 #include <vector>
 
 namespace jamdem {
@@ -37,23 +38,42 @@ struct AlignedAllocator {
 template <class T>
 using AlignedVector = std::vector<T, AlignedAllocator<T>>;
 
+// The particle fields, each one row: the one table that the particle arrays,
+// the force pass's records (kernels/packed_particles.hpp, published ones
+// included) and the checkpoint's arrays (src/checkpoint.cpp) are derived
+// from. Adding a field is adding a row.
+//   X(name, type, record slot, checkpointed)
+// name: the member of Particles (an AlignedVector<type>) and its dataset in
+// a checkpoint. record slot: its place in the 64-byte record of the force
+// pass, -1 for none. checkpointed: whether a checkpoint holds it, in id
+// order; checkpointed fields go into the file and its content hash in this
+// table's order (the version 5 format), so a new row goes at the end, and a
+// checkpointed one raises the format version (src/checkpoint.cpp).
+#define JAMDEM_PARTICLE_FIELDS(X)                                                           \
+  X(sx, double, 0, true) /* reduced position in [0, 1) */                                   \
+  X(sy, double, 1, true)                                                                    \
+  X(sz, double, 2, true)                                                                    \
+  X(dsx, double, 4, true) /* reduced displacement over the last step */                     \
+  X(dsy, double, 5, true)                                                                   \
+  X(dsz, double, 6, true)                                                                   \
+  X(fx, double, -1, false) /* contact force at the current step */                          \
+  X(fy, double, -1, false)                                                                  \
+  X(fz, double, -1, false)                                                                  \
+  X(diameter, double, 3, true)                                                              \
+  X(inv_mass, double, -1, true)                                                             \
+  X(imx, std::int32_t, -1, true) /* periodic images crossed (for unwrapping) */             \
+  X(imy, std::int32_t, -1, true)                                                            \
+  X(imz, std::int32_t, -1, true)                                                            \
+  X(id, std::uint32_t, -1, false) /* stable id, survives reordering (checkpoints are in id order) */
+
 struct Particles {
-  AlignedVector<double> sx, sy, sz;     // reduced position in [0, 1)
-  AlignedVector<double> dsx, dsy, dsz;  // reduced displacement over the last step
-  AlignedVector<double> fx, fy, fz;     // contact force at the current step
-  AlignedVector<double> diameter;
-  AlignedVector<double> inv_mass;
-  AlignedVector<std::int32_t> imx, imy, imz;  // periodic images crossed (for unwrapping)
-  AlignedVector<std::uint32_t> id;            // stable id, survives reordering
+#define JAMDEM_MEMBER(name, type, slot, checkpointed) AlignedVector<type> name;
+  JAMDEM_PARTICLE_FIELDS(JAMDEM_MEMBER)
+#undef JAMDEM_MEMBER
 
   std::size_t size() const { return id.size(); }
 
-  void resize(std::size_t n) {
-    for (auto* a : real_arrays()) a->assign(n, 0.0);
-    for (auto* a : image_arrays()) a->assign(n, 0);
-    id.resize(n);
-    for (std::size_t i = 0; i < n; ++i) id[i] = static_cast<std::uint32_t>(i);
-  }
+  void resize(std::size_t n);
 
   // The same velocities at another time step: a step's displacement is
   // v dt / L, so each scales by dt_new / dt_old.
@@ -64,21 +84,7 @@ struct Particles {
   }
 
   // Reorder every array: new[i] = old[order[i]].
-  void permute(const std::vector<std::uint32_t>& order) {
-    AlignedVector<double> tmp(order.size());
-    for (auto* a : real_arrays()) {
-      for (std::size_t i = 0; i < order.size(); ++i) tmp[i] = (*a)[order[i]];
-      a->swap(tmp);
-    }
-    AlignedVector<std::int32_t> itmp(order.size());
-    for (auto* a : image_arrays()) {
-      for (std::size_t i = 0; i < order.size(); ++i) itmp[i] = (*a)[order[i]];
-      a->swap(itmp);
-    }
-    AlignedVector<std::uint32_t> idtmp(order.size());
-    for (std::size_t i = 0; i < order.size(); ++i) idtmp[i] = id[order[i]];
-    id.swap(idtmp);
-  }
+  void permute(const std::vector<std::uint32_t>& order);
 
   // Index of each id: index_of[id[i]] = i.
   std::vector<std::uint32_t> index_of_id() const {
@@ -86,12 +92,38 @@ struct Particles {
     for (std::size_t i = 0; i < size(); ++i) index[id[i]] = static_cast<std::uint32_t>(i);
     return index;
   }
-
-  std::vector<AlignedVector<double>*> real_arrays() {
-    return {&sx, &sy, &sz, &dsx, &dsy, &dsz, &fx, &fy, &fz, &diameter, &inv_mass};
-  }
-  std::vector<AlignedVector<std::int32_t>*> image_arrays() { return {&imx, &imy, &imz}; }
 };
+
+// f(name, member) for each field of the table, in its order, `member` a
+// pointer to the array's member of Particles; for_each_checkpointed_field
+// for those a checkpoint holds.
+template <class F>
+void for_each_particle_field(F&& f) {
+#define JAMDEM_VISIT(name, type, slot, checkpointed) f(#name, &Particles::name);
+  JAMDEM_PARTICLE_FIELDS(JAMDEM_VISIT)
+#undef JAMDEM_VISIT
+}
+template <class F>
+void for_each_checkpointed_field(F&& f) {
+#define JAMDEM_VISIT(name, type, slot, checkpointed) \
+  if constexpr (checkpointed) f(#name, &Particles::name);
+  JAMDEM_PARTICLE_FIELDS(JAMDEM_VISIT)
+#undef JAMDEM_VISIT
+}
+
+inline void Particles::resize(std::size_t n) {
+  for_each_particle_field([&](const char*, auto member) { (this->*member).assign(n, 0); });
+  for (std::size_t i = 0; i < n; ++i) id[i] = static_cast<std::uint32_t>(i);
+}
+
+inline void Particles::permute(const std::vector<std::uint32_t>& order) {
+  for_each_particle_field([&](const char*, auto member) {
+    auto& a = this->*member;
+    std::remove_reference_t<decltype(a)> moved(order.size());
+    for (std::size_t i = 0; i < order.size(); ++i) moved[i] = a[order[i]];
+    a.swap(moved);
+  });
+}
 
 // Minimum-image reduced separation: a in [-1/2, 1/2].
 inline double minimum_image(double a) { return a - __builtin_rint(a); }
