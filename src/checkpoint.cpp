@@ -34,13 +34,27 @@ struct Hash {
   }
 };
 
-// The particle arrays of a checkpoint, in id order.
-struct Columns {
-  std::vector<std::vector<double>> reals;       // sx sy sz dsx dsy dsz diameter inv_mass
-  std::vector<std::vector<std::int32_t>> images;  // imx imy imz
+// The particle arrays of a checkpoint: the fields the table in
+// kernels/particles.hpp marks checkpointed, in its order, in id order (the
+// other fields of Columns stay empty).
+using Columns = Particles;
+
+// A field's element type, from its member pointer.
+template <class Member>
+struct Element;
+template <class T>
+struct Element<AlignedVector<T> Particles::*> {
+  using type = T;
 };
-const char* kRealNames[] = {"sx", "sy", "sz", "dsx", "dsy", "dsz", "diameter", "inv_mass"};
-const char* kImageNames[] = {"imx", "imy", "imz"};
+template <class Member>
+using ElementOf = typename Element<Member>::type;
+
+// The first checkpointed field's name: its dataset's length is the particle count.
+const char* first_column() {
+  const char* first = nullptr;
+  for_each_checkpointed_field([&](const char* name, auto) { first = first ? first : name; });
+  return first;
+}
 
 // The arrays of the event detector's and the snapshot schedule's memories
 // (id order, N or 0 long), named; for a State or a const State.
@@ -60,17 +74,12 @@ auto memory_arrays(S& st) {
 Columns columns_of(const State& st) {
   const Particles& p = st.particles;
   const std::vector<std::uint32_t> index = p.index_of_id();
-  const AlignedVector<double>* reals[] = {&p.sx, &p.sy, &p.sz, &p.dsx, &p.dsy, &p.dsz, &p.diameter, &p.inv_mass};
-  const AlignedVector<std::int32_t>* images[] = {&p.imx, &p.imy, &p.imz};
   Columns c;
-  for (const auto* a : reals) {
-    c.reals.emplace_back(p.size());
-    for (std::size_t k = 0; k < p.size(); ++k) c.reals.back()[k] = (*a)[index[k]];
-  }
-  for (const auto* a : images) {
-    c.images.emplace_back(p.size());
-    for (std::size_t k = 0; k < p.size(); ++k) c.images.back()[k] = (*a)[index[k]];
-  }
+  for_each_checkpointed_field([&](const char*, auto member) {
+    auto& column = c.*member;
+    column.resize(p.size());
+    for (std::size_t k = 0; k < p.size(); ++k) column[k] = (p.*member)[index[k]];
+  });
   return c;
 }
 
@@ -122,8 +131,10 @@ auto stored(const T& v) {
 std::uint64_t content_hash(const State& st, const Columns& c, const std::array<std::uint64_t, 4>& rng,
                            const std::string& profile) {
   Hash h;
-  for (const auto& v : c.reals) h.add(v.data(), v.size() * sizeof(double));
-  for (const auto& v : c.images) h.add(v.data(), v.size() * sizeof(std::int32_t));
+  for_each_checkpointed_field([&](const char*, auto member) {
+    const auto& v = c.*member;
+    h.add(v.data(), v.size() * sizeof(ElementOf<decltype(member)>));
+  });
   for (const auto& [name, v] : memory_arrays(st)) h.add(v->data(), v->size() * sizeof(double));
   for_each_scalar(st, [&](const char*, const auto& v) { h.add(stored(v)); });
   h.add(rng.data(), sizeof rng);
@@ -222,10 +233,9 @@ fs::path write_checkpoint(const fs::path& run, const State& st, const std::strin
                               "create " + tmp.string()),
                     H5Fclose);
     const hsize_t n = st.particles.size();
-    for (std::size_t k = 0; k < c.reals.size(); ++k)
-      write_dataset(file, kRealNames[k], H5T_NATIVE_DOUBLE, n, c.reals[k].data());
-    for (std::size_t k = 0; k < c.images.size(); ++k)
-      write_dataset(file, kImageNames[k], H5T_NATIVE_INT32, n, c.images[k].data());
+    for_each_checkpointed_field([&](const char* name, auto member) {
+      write_dataset(file, name, h5::native_type<ElementOf<decltype(member)>>(), n, (c.*member).data());
+    });
     write_dataset(file, "rng", H5T_NATIVE_UINT64, 4, rng.data());
     for (const auto& [name, v] : memory_arrays(st)) write_dataset(file, name, H5T_NATIVE_DOUBLE, v->size(), v->data());
     h5::write_attribute(file, "format_version", kFormatVersion);
@@ -272,21 +282,16 @@ State read_checkpoint(const fs::path& file_path, const std::string& profile) {
     // a CheckpointError, and a resume falls back to the previous checkpoint,
     // where a failed allocation would abort it.
     const auto n = static_cast<std::size_t>(read_attribute<std::int64_t>(file, "particles", H5T_NATIVE_INT64));
-    if (dataset_length(open_dataset(file, kRealNames[0])) != n)
+    if (dataset_length(open_dataset(file, first_column())) != n)
       throw CheckpointError("its particle count does not match its datasets (the file is corrupted)");
     State st;
     Particles& p = st.particles;
     p.resize(n);  // id order: id[i] = i
-    AlignedVector<double>* reals[] = {&p.sx, &p.sy, &p.sz, &p.dsx, &p.dsy, &p.dsz, &p.diameter, &p.inv_mass};
-    AlignedVector<std::int32_t>* images[] = {&p.imx, &p.imy, &p.imz};
-    for (std::size_t k = 0; k < 8; ++k) {
-      const auto v = read_dataset<double>(file, kRealNames[k], H5T_NATIVE_DOUBLE, n);
-      std::copy(v.begin(), v.end(), reals[k]->begin());
-    }
-    for (std::size_t k = 0; k < 3; ++k) {
-      const auto v = read_dataset<std::int32_t>(file, kImageNames[k], H5T_NATIVE_INT32, n);
-      std::copy(v.begin(), v.end(), images[k]->begin());
-    }
+    for_each_checkpointed_field([&](const char* name, auto member) {
+      using T = ElementOf<decltype(member)>;
+      const auto v = read_dataset<T>(file, name, h5::native_type<T>(), n);
+      std::copy(v.begin(), v.end(), (p.*member).begin());
+    });
     const auto rng = read_dataset<std::uint64_t>(file, "rng", H5T_NATIVE_UINT64, 4);
     for (const auto& [name, v] : memory_arrays(st)) *v = read_dataset<double>(file, name, H5T_NATIVE_DOUBLE, n, true);
     st.rng.set_state({rng[0], rng[1], rng[2], rng[3]});
