@@ -56,13 +56,6 @@ std::vector<double> read_column(hid_t file, const std::string& name) {
   return v;
 }
 
-double read_attribute(hid_t file, const char* name) {
-  h5::Handle a(h5::check(H5Aopen(file, name, H5P_DEFAULT), std::string("attribute ") + name), H5Aclose);
-  double v = 0;
-  h5::check(H5Aread(a, H5T_NATIVE_DOUBLE, &v), std::string("read attribute ") + name);
-  return v;
-}
-
 double median(std::vector<double> v) {
   if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
   std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
@@ -73,13 +66,7 @@ double median(std::vector<double> v) {
 h5::Handle open_series(const fs::path& run) {
   const fs::path file_path = run / "series.h5";
   if (!fs::exists(file_path)) throw RunDirectoryError("'" + run.string() + "' holds no series.h5 to analyze");
-  h5::quiet();
-  h5::Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
-  hbool_t clear = true;  // a run in progress, or killed, leaves the file marked open
-  H5Pset(fapl, "clear_status_flags", &clear);
-  return h5::Handle(h5::check(H5Fopen(file_path.c_str(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ, fapl),
-                              "open " + file_path.string()),
-                    H5Fclose);
+  return h5::open_file(file_path.string(), H5F_ACC_RDONLY | H5F_ACC_SWMR_READ);
 }
 
 }  // namespace
@@ -160,7 +147,8 @@ std::string analyze_run(const fs::path& run) {
     if (std::isfinite(B[i])) d.B.push_back(B[i]);
   }
   close_stretch(-1);
-  const double to_reduced = read_attribute(file, "mean_diameter") / read_attribute(file, "stiffness");
+  const double to_reduced =
+      h5::read_attribute<double>(file, "mean_diameter") / h5::read_attribute<double>(file, "stiffness");
   toml::array lines;
   for (const Stretch& f : fits)
     lines.push_back(toml::table{{"phi_from", f.line.phi_from}, {"phi_to", f.line.phi_to}, {"rows", f.line.rows},
@@ -196,7 +184,7 @@ std::string analyze_run(const fs::path& run) {
                                                        f.begin(), f.end(), [](double x) { return x > 0.5; }))},
                                {"radius_of_gyration_median_over_d",
                                 median({ev_rg.begin(), ev_rg.begin() + static_cast<std::ptrdiff_t>(events)}) /
-                                    read_attribute(file, "mean_diameter")},
+                                    h5::read_attribute<double>(file, "mean_diameter")},
                                {"mean_phi_interval", events > 1 ? intervals / static_cast<double>(events - 1) : 0.0},
                                {"truncated", static_cast<std::int64_t>(std::count(
                                                  ev_truncated.begin(), ev_truncated.end(), 1.0))}});

@@ -9,6 +9,19 @@ hid_t check(hid_t id, const std::string& what) {
 
 void quiet() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
 
+Handle open_file(const std::string& path, unsigned flags, hid_t fapl) {
+  quiet();
+  hid_t id = H5Fopen(path.c_str(), flags, fapl);
+  if (id < 0) {
+    Handle clearing(check(fapl == H5P_DEFAULT ? H5Pcreate(H5P_FILE_ACCESS) : H5Pcopy(fapl), "file access list"),
+                    H5Pclose);
+    hbool_t clear = true;
+    check(H5Pset(clearing, "clear_status_flags", &clear), "clear the open-for-writing mark");
+    id = H5Fopen(path.c_str(), flags, clearing);
+  }
+  return Handle(check(id, "open " + path), H5Fclose);
+}
+
 namespace {
 
 void write_raw(hid_t object, const std::string& name, hid_t type, const void* data) {

@@ -64,6 +64,22 @@ hid_t native_type() {
     static_assert(sizeof(T) == 0, "no native HDF5 type for T here");
 }
 
+// Open the file at `path` with `flags` and the file access list `fapl`. A
+// writer killed in single-writer/multiple-reader mode leaves the file marked
+// as still open, and a plain open then fails: it is opened once more with
+// the mark cleared (the file itself is consistent, which is what the mode
+// is for).
+Handle open_file(const std::string& path, unsigned flags, hid_t fapl = H5P_DEFAULT);
+
+// A scalar attribute of `object`.
+template <class T>
+T read_attribute(hid_t object, const char* name) {
+  Handle a(check(H5Aopen(object, name, H5P_DEFAULT), std::string("attribute ") + name), H5Aclose);
+  T v{};
+  check(H5Aread(a, native_type<T>(), &v), std::string("read attribute ") + name);
+  return v;
+}
+
 void write_attribute(hid_t object, const std::string& name, double value);
 void write_attribute(hid_t object, const std::string& name, std::int64_t value);
 void write_attribute(hid_t object, const std::string& name, const std::string& value);

@@ -106,20 +106,14 @@ std::vector<const void*> fields(const Record& r, const ColumnSpec<Record> (&spec
   return out;
 }
 
-// Open a series file for writing. A writer killed in single-writer/multiple-
-// reader mode leaves the file marked as still open; that mark is cleared
-// here, the file itself is consistent (which is what the mode is for).
+// Open a series file for writing, in the newest file format (which
+// single-writer/multiple-reader mode needs); h5::open_file clears the mark
+// that a killed writer leaves.
 h5::Handle open_file(const std::string& path, unsigned flags) {
   h5::quiet();
   h5::Handle fapl(h5::check(H5Pcreate(H5P_FILE_ACCESS), "file access list"), H5Pclose);
   h5::check(H5Pset_libver_bounds(fapl, H5F_LIBVER_LATEST, H5F_LIBVER_LATEST), "library version bounds");
-  hid_t id = H5Fopen(path.c_str(), flags, fapl);
-  if (id < 0) {
-    hbool_t clear = true;
-    h5::check(H5Pset(fapl, "clear_status_flags", &clear), "clear the open-for-writing mark");
-    id = H5Fopen(path.c_str(), flags, fapl);
-  }
-  return h5::Handle(h5::check(id, "open " + path), H5Fclose);
+  return h5::open_file(path, flags, fapl);
 }
 
 std::int64_t length(hid_t dataset) {

@@ -83,11 +83,7 @@ Reference brute_force_forces(const State& st, const ContactLaw& law, double L, d
 }
 
 std::map<std::string, std::vector<char>> read_datasets(const std::filesystem::path& file, const std::string& group) {
-  h5::quiet();
-  h5::Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
-  hbool_t clear = true;  // a file left marked open by a killed writer
-  H5Pset(fapl, "clear_status_flags", &clear);
-  h5::Handle f(h5::check(H5Fopen(file.c_str(), H5F_ACC_RDONLY, fapl), "open " + file.string()), H5Fclose);
+  const h5::Handle f = h5::open_file(file.string(), H5F_ACC_RDONLY);  // also one a killed writer left marked
   h5::Handle g(h5::check(H5Gopen2(f, group.c_str(), H5P_DEFAULT), "open /" + group), H5Gclose);
   std::map<std::string, std::vector<char>> out;
   hsize_t count = 0;
