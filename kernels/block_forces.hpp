@@ -12,9 +12,9 @@
 //
 // Each kernel is
 //   void block_forces(const double* records, const NeighbourList& list, std::size_t b,
-//                     std::size_t first, const ForceConstants& law, Particles& p);
-// records: the calling thread's (kernels/packed_particles.hpp), first: its
-// share's first particle; the forces of block b's particles go into p.fx, p.fy, p.fz.
+//                     std::size_t share_begin, const ForceConstants& constants, Particles& p);
+// records: the calling thread's (kernels/packed_particles.hpp), share_begin:
+// the first particle of its share; the forces of block b's particles go into p.fx, p.fy, p.fz.
 #include "kernels/neighbours.hpp"
 #include "kernels/packed_particles.hpp"
 

@@ -18,7 +18,7 @@
 namespace jamdem::JAMDEM_ISA_NS {
 namespace {
 
-constexpr std::uint32_t W = NeighbourList::kLanes;
+constexpr std::uint32_t kLanes = NeighbourList::kLanes;
 
 // Fields of the records index[0..3] (8 doubles each), one lane per record:
 // field[f] lane l = field f of record l. Fields 2k and 2k+1 come from one
@@ -53,42 +53,43 @@ struct Avx2 {
   }
 };
 
-// Rows [e, e + R W) of a block, own[half][0..7] its particles' fields, into
+// Rows [e, e + R kLanes) of a block, own[half][0..7] its particles' fields, into
 // the sums f[half][0..2]: 2 R half rows, half row u the lanes of half u % 2.
 template <int R>
-inline void add_rows(const __m256d own[2][8], const LawRegisters<Avx2>& c, const double* records,
+inline void add_rows(const __m256d own[2][8], const LaneConstants<Avx2>& c, const double* records,
                      const std::uint32_t* js, __m256d f[2][3]) {
   constexpr int H = 2 * R;
   __m256d j[H][8];
-  for (int u = 0; u < H; ++u) load_fields(records, js + u * (W / 2), j[u]);
+  for (int u = 0; u < H; ++u) load_fields(records, js + u * (kLanes / 2), j[u]);
   add_lane_law<Avx2, H>([&](int u) { return own[u % 2]; }, j, c, [&](int u) { return f[u % 2]; });
 }
 
-void block_forces(const double* records, const NeighbourList& list, std::size_t b, std::size_t first,
-                  const ForceConstants& law, Particles& p) {
-  const std::uint32_t* lane = list.lane_particle.data() + b * W;
-  std::uint32_t own[W];  // record indices; spare lanes copy lane 0
-  for (std::uint32_t l = 0; l < W; ++l)
-    own[l] = static_cast<std::uint32_t>((lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0]) - first);
+void block_forces(const double* records, const NeighbourList& list, std::size_t b, std::size_t share_begin,
+                  const ForceConstants& constants, Particles& p) {
+  const std::uint32_t* lane = list.lane_particle.data() + b * kLanes;
+  std::uint32_t own[kLanes];  // record indices; spare lanes copy lane 0
+  for (std::uint32_t l = 0; l < kLanes; ++l)
+    own[l] = static_cast<std::uint32_t>((lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0]) - share_begin);
   __m256d fields[2][8];
   load_fields(records, own, fields[0]);
-  load_fields(records, own + W / 2, fields[1]);
-  const LawRegisters<Avx2> c{_mm256_set1_pd(0.5), _mm256_set1_pd(1.5),     _mm256_set1_pd(law.L),
-                                _mm256_set1_pd(law.v_scale), _mm256_set1_pd(law.k), _mm256_set1_pd(law.gamma)};
+  load_fields(records, own + kLanes / 2, fields[1]);
+  const LaneConstants<Avx2> c{_mm256_set1_pd(0.5),         _mm256_set1_pd(1.5),
+                              _mm256_set1_pd(constants.L), _mm256_set1_pd(constants.v_scale),
+                              _mm256_set1_pd(constants.k), _mm256_set1_pd(constants.gamma)};
   __m256d f[2][3];
   for (auto& half : f)
     for (auto& sum : half) sum = _mm256_setzero_pd();
   const std::uint32_t* js = list.sliced.data();
   std::uint32_t e = list.block_offset[b];
   const std::uint32_t end = list.block_offset[b + 1];
-  for (; e + 2 * W <= end; e += 2 * W) add_rows<2>(fields, c, records, js + e, f);
+  for (; e + 2 * kLanes <= end; e += 2 * kLanes) add_rows<2>(fields, c, records, js + e, f);
   if (e < end) add_rows<1>(fields, c, records, js + e, f);
-  alignas(32) double sum[3][W];
+  alignas(32) double sum[3][kLanes];
   for (int c = 0; c < 3; ++c) {
     _mm256_store_pd(sum[c], f[0][c]);
-    _mm256_store_pd(sum[c] + W / 2, f[1][c]);
+    _mm256_store_pd(sum[c] + kLanes / 2, f[1][c]);
   }
-  for (std::uint32_t l = 0; l < W && lane[l] != NeighbourList::kNoParticle; ++l) {
+  for (std::uint32_t l = 0; l < kLanes && lane[l] != NeighbourList::kNoParticle; ++l) {
     p.fx[lane[l]] = sum[0][l];
     p.fy[lane[l]] = sum[1][l];
     p.fz[lane[l]] = sum[2][l];

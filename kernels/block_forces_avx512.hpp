@@ -12,7 +12,7 @@
 namespace jamdem::JAMDEM_ISA_NS {
 namespace {
 
-constexpr std::uint32_t W = NeighbourList::kLanes;
+constexpr std::uint32_t kLanes = NeighbourList::kLanes;
 
 // GCC 12 warns inside its own avx512fintrin.h, whose masked intrinsics start
 // from a deliberately undefined register: not a defect of this code.
@@ -50,7 +50,8 @@ inline void transpose8(__m512d r[8]) {
 
 // The 8 records of index[0..7], transposed into fields.
 inline void load_fields(const double* records, const std::uint32_t* index, __m512d field[8]) {
-  for (std::uint32_t l = 0; l < W; ++l) field[l] = _mm512_load_pd(records + std::size_t{Record::kFields} * index[l]);
+  for (std::uint32_t l = 0; l < kLanes; ++l)
+    field[l] = _mm512_load_pd(records + std::size_t{Record::kFields} * index[l]);
   transpose8(field);
 }
 
@@ -72,31 +73,32 @@ struct Avx512 {
   }
 };
 
-// Rows [e, e + R W) of a block, own[0..7] its particles' fields, into the sums f[0..2].
+// Rows [e, e + R kLanes) of a block, own[0..7] its particles' fields, into the sums f[0..2].
 template <int R>
-inline void add_rows(const __m512d own[8], const LawRegisters<Avx512>& c, const double* records,
+inline void add_rows(const __m512d own[8], const LaneConstants<Avx512>& c, const double* records,
                      const std::uint32_t* js, __m512d f[3]) {
   __m512d j[R][8];
-  for (int u = 0; u < R; ++u) load_fields(records, js + u * W, j[u]);
+  for (int u = 0; u < R; ++u) load_fields(records, js + u * kLanes, j[u]);
   add_lane_law<Avx512, R>([&](int) { return own; }, j, c, [&](int) { return f; });
 }
 
-void block_forces(const double* records, const NeighbourList& list, std::size_t b, std::size_t first,
-                  const ForceConstants& law, Particles& p) {
-  const std::uint32_t* lane = list.lane_particle.data() + b * W;
-  std::uint32_t own[W];  // record indices; spare lanes copy lane 0
-  for (std::uint32_t l = 0; l < W; ++l)
-    own[l] = static_cast<std::uint32_t>((lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0]) - first);
+void block_forces(const double* records, const NeighbourList& list, std::size_t b, std::size_t share_begin,
+                  const ForceConstants& constants, Particles& p) {
+  const std::uint32_t* lane = list.lane_particle.data() + b * kLanes;
+  std::uint32_t own[kLanes];  // record indices; spare lanes copy lane 0
+  for (std::uint32_t l = 0; l < kLanes; ++l)
+    own[l] = static_cast<std::uint32_t>((lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0]) - share_begin);
   __m512d fields[8];
   load_fields(records, own, fields);
-  const LawRegisters<Avx512> c{_mm512_set1_pd(0.5), _mm512_set1_pd(1.5),     _mm512_set1_pd(law.L),
-                                _mm512_set1_pd(law.v_scale), _mm512_set1_pd(law.k), _mm512_set1_pd(law.gamma)};
+  const LaneConstants<Avx512> c{_mm512_set1_pd(0.5),         _mm512_set1_pd(1.5),
+                                _mm512_set1_pd(constants.L), _mm512_set1_pd(constants.v_scale),
+                                _mm512_set1_pd(constants.k), _mm512_set1_pd(constants.gamma)};
   __m512d f[3] = {_mm512_setzero_pd(), _mm512_setzero_pd(), _mm512_setzero_pd()};
   const std::uint32_t* js = list.sliced.data();
   std::uint32_t e = list.block_offset[b];
   const std::uint32_t end = list.block_offset[b + 1];
-  for (; e + 4 * W <= end; e += 4 * W) add_rows<4>(fields, c, records, js + e, f);
-  for (; e + 2 * W <= end; e += 2 * W) add_rows<2>(fields, c, records, js + e, f);
+  for (; e + 4 * kLanes <= end; e += 4 * kLanes) add_rows<4>(fields, c, records, js + e, f);
+  for (; e + 2 * kLanes <= end; e += 2 * kLanes) add_rows<2>(fields, c, records, js + e, f);
   if (e < end) add_rows<1>(fields, c, records, js + e, f);
   const __m256i lanes = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(lane));
   const __mmask8 used =

@@ -23,8 +23,8 @@ namespace {
 
 // An output step's sums over each particle's contacts, in its list order
 // (from p, which holds what the records hold).
-void measure_contacts(const Particles& p, const NeighbourList& list, ThreadShare mine, const ForceConstants& law,
-                      ContactMeasurements* m) {
+void measure_contacts(const Particles& p, const NeighbourList& list, ThreadShare mine,
+                      const ForceConstants& constants, ContactMeasurements* m) {
   const std::uint32_t* __restrict nb = list.neighbour.data();
   for (std::size_t i = mine.begin; i < mine.end; ++i) {
     double w[6] = {0, 0, 0, 0, 0, 0};
@@ -32,9 +32,10 @@ void measure_contacts(const Particles& p, const NeighbourList& list, ThreadShare
     std::uint32_t contacts = 0;
     for (std::uint32_t e = list.offset[i]; e < list.offset[i + 1]; ++e) {
       const std::uint32_t j = nb[e];
-      const PairContact pc = pair_contact(p.sx[i], p.sy[i], p.sz[i], p.dsx[i], p.dsy[i], p.dsz[i], 0.5 * p.diameter[i],
-                                          p.sx[j], p.sy[j], p.sz[j], p.dsx[j], p.dsy[j], p.dsz[j], p.diameter[j], law.L,
-                                          law.v_scale, law.k, law.gamma);
+      const PairContact pc =
+          pair_contact(p.sx[i], p.sy[i], p.sz[i], p.dsx[i], p.dsy[i], p.dsz[i], 0.5 * p.diameter[i], p.sx[j], p.sy[j],
+                       p.sz[j], p.dsx[j], p.dsy[j], p.dsz[j], p.diameter[j], constants.L, constants.v_scale,
+                       constants.k, constants.gamma);
       m->in_contact[e] = pc.touching;
       if (!pc.touching) continue;
       const double h = 0.5 * pc.f_over_r;
@@ -44,7 +45,7 @@ void measure_contacts(const Particles& p, const NeighbourList& list, ThreadShare
       w[3] += h * pc.x * pc.y;
       w[4] += h * pc.x * pc.z;
       w[5] += h * pc.y * pc.z;
-      energy += 0.25 * law.k * pc.overlap * pc.overlap;
+      energy += 0.25 * constants.k * pc.overlap * pc.overlap;
       overlap_sum += pc.overlap;
       overlap_max = std::max(overlap_max, pc.overlap);
       ++contacts;
@@ -75,7 +76,7 @@ void compute_contact_forces(PackedParticles& packed, Particles& p, const Neighbo
   packed.refresh(p, threads, buffer);
   const ThreadShare mine = threads.this_thread();
   const double* records = packed.records();
-  for (std::size_t b = mine.first_unit(W); b < mine.last_unit(W); ++b)
+  for (std::size_t b = mine.first_unit(kLanes); b < mine.last_unit(kLanes); ++b)
     block_forces(records, list, b, mine.begin, constants, p);
   if (measure) measure_contacts(p, list, mine, constants, measure);
 }

@@ -16,14 +16,14 @@
 namespace jamdem {
 
 template <class V>
-struct LawRegisters {  // the law's constants in every lane
+struct LaneConstants {  // the law's constants in every lane
   typename V::Reg half, three_halves, L, v_scale, k, gamma;
 };
 
 // Vector u: its own particles' fields own(u)[field], its neighbours' fields
 // j[u][field]; adds the neighbours' forces to sum(u)[0..2], in u order.
 template <class V, int H, class Own, class Sum>
-inline void add_lane_law(Own own, const typename V::Reg (&j)[H][8], const LawRegisters<V>& c, Sum sum) {
+inline void add_lane_law(Own own, const typename V::Reg (&j)[H][8], const LaneConstants<V>& c, Sum sum) {
   using R = typename V::Reg;
   R x[H], y[H], z[H], sigma[H], r2[H], half_r2[H], inv_r[H], f_over_r[H];
   typename V::Mask touching[H];
