@@ -13,6 +13,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <new>
+#include <tuple>
 #include <type_traits>
 #include <vector>
 
@@ -117,9 +118,13 @@ inline void Particles::resize(std::size_t n) {
 }
 
 inline void Particles::permute(const std::vector<std::uint32_t>& order) {
+  // One scratch array per element type, which each field of that type swaps
+  // with in turn: a fresh, zeroed one per field cost more than the copying.
+  std::tuple<AlignedVector<double>, AlignedVector<std::int32_t>, AlignedVector<std::uint32_t>> scratch;
   for_each_particle_field([&](const char*, auto member) {
     auto& a = this->*member;
-    std::remove_reference_t<decltype(a)> moved(order.size());
+    auto& moved = std::get<std::remove_reference_t<decltype(a)>>(scratch);
+    moved.resize(order.size());
     for (std::size_t i = 0; i < order.size(); ++i) moved[i] = a[order[i]];
     a.swap(moved);
   });
