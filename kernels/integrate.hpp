@@ -43,7 +43,8 @@ struct Velocities {
 // A team function: call it from every thread of a parallel region (or from
 // serial code, for one thread). Each thread moves its own share; it does not
 // wait for the other threads.
-double integrate(Particles& p, const NeighbourList& list, PackedParticles& packed, int buffer, double L, double dt,
-                 double background_viscosity, Velocities* velocity = nullptr, double inv_mass_scale = 1.0);
+double integrate(Particles& p, const NeighbourList& list, const Decomposition& threads, PackedParticles& packed,
+                 int buffer, double L, double dt, double background_viscosity, Velocities* velocity = nullptr,
+                 double inv_mass_scale = 1.0);
 
 }  // namespace jamdem
