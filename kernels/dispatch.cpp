@@ -4,6 +4,9 @@
 #include "kernels/dispatch.hpp"
 
 #include <unistd.h>
+#if defined(__clang__)
+#include <cpuid.h>
+#endif
 
 #include <atomic>
 #include <cstdlib>
@@ -43,6 +46,27 @@ struct Feature {
   bool present;
 };
 
+#if defined(__clang__)
+// Clang 14's __builtin_cpu_supports (the sanitizer and fuzzer builds of
+// .ci/run) knows neither f16c, lzcnt, movbe nor GCC's x86-64-vN levels: CPUID
+// answers for those, and the whole level is the rest of x86-64-v2 (cx16,
+// sahf) that the lists below do not name.
+bool cpuid_bit(unsigned leaf, bool ecx, int bit) {
+  unsigned a = 0, b = 0, c = 0, d = 0;
+  if (!__get_cpuid(leaf, &a, &b, &c, &d)) return false;
+  return (((ecx ? c : d) >> bit) & 1u) != 0;
+}
+#define JAMDEM_HAS_F16C cpuid_bit(1u, true, 29)
+#define JAMDEM_HAS_LZCNT cpuid_bit(0x80000001u, true, 5)
+#define JAMDEM_HAS_MOVBE cpuid_bit(1u, true, 22)
+#define JAMDEM_HAS_LEVEL(name) (cpuid_bit(1u, true, 13) && cpuid_bit(0x80000001u, true, 0))
+#else
+#define JAMDEM_HAS_F16C __builtin_cpu_supports("f16c")
+#define JAMDEM_HAS_LZCNT __builtin_cpu_supports("lzcnt")
+#define JAMDEM_HAS_MOVBE __builtin_cpu_supports("movbe")
+#define JAMDEM_HAS_LEVEL(name) __builtin_cpu_supports(name)
+#endif
+
 // The instructions of GCC's x86-64-v2 to -v4 that the messages name;
 // __builtin_cpu_supports("x86-64-vN") then checks the whole level (with
 // cx16, sahf, xsave...). __builtin_cpu_supports takes only literal names.
@@ -57,10 +81,10 @@ std::string lacking(const char* arch) {
                         {"avx2", __builtin_cpu_supports("avx2") != 0},
                         {"bmi", __builtin_cpu_supports("bmi") != 0},
                         {"bmi2", __builtin_cpu_supports("bmi2") != 0},
-                        {"f16c", __builtin_cpu_supports("f16c") != 0},
+                        {"f16c", JAMDEM_HAS_F16C != 0},
                         {"fma", __builtin_cpu_supports("fma") != 0},
-                        {"lzcnt", __builtin_cpu_supports("lzcnt") != 0},
-                        {"movbe", __builtin_cpu_supports("movbe") != 0}};
+                        {"lzcnt", JAMDEM_HAS_LZCNT != 0},
+                        {"movbe", JAMDEM_HAS_MOVBE != 0}};
   const Feature v4[] = {{"avx512f", __builtin_cpu_supports("avx512f") != 0},
                         {"avx512bw", __builtin_cpu_supports("avx512bw") != 0},
                         {"avx512cd", __builtin_cpu_supports("avx512cd") != 0},
@@ -78,8 +102,8 @@ std::string lacking(const char* arch) {
   };
   if (level >= 3) check(v2), check(v3);
   if (level >= 4) check(v4);
-  const bool whole_level = level == 4 ? __builtin_cpu_supports("x86-64-v4") != 0
-                           : level == 3 ? __builtin_cpu_supports("x86-64-v3") != 0
+  const bool whole_level = level == 4 ? JAMDEM_HAS_LEVEL("x86-64-v4") != 0
+                           : level == 3 ? JAMDEM_HAS_LEVEL("x86-64-v3") != 0
                                         : true;
   if (missing.empty() && !whole_level) missing = arch;  // a part of the level not named above
   return missing;

@@ -385,7 +385,8 @@ std::string profile_differences(const std::string& before, const std::string& af
                                 const std::vector<std::string>& sections) {
   const auto a = profile_values(before), b = profile_values(after);
   std::string out;
-  for (const auto& [key, value] : b) {
+  for (const auto& [key_, value] : b) {
+    const std::string& key = key_;  // clang 14 (the sanitizer builds) captures no structured binding
     const bool wanted = sections.empty() || std::any_of(sections.begin(), sections.end(), [&](const std::string& s) {
                           return key.rfind(s + ".", 0) == 0;
                         });
