@@ -60,11 +60,14 @@ class Driver::Impl {
   }
 
   void checkpoint() {
+    const auto begin = Clock::now();
     series_.flush(true);  // the series holds every row the checkpoint counts, on disk
     keep_series_copy(run_.path());
     write_checkpoint(run_.path(), st_, profile_.resolved);
     last_checkpoint_step_ = st_.step;
     last_checkpoint_ = Clock::now();
+    checkpoint_seconds_ += seconds_since(begin);  // its cost, for the log's last line
+    ++checkpoints_;
   }
 
   RunResult run() {
@@ -98,9 +101,12 @@ class Driver::Impl {
       run_.log(format("stopped by %s at step %lld with a checkpoint; continue with: jamdem resume %s",
                       signal_name(r.stopped_by), static_cast<long long>(st_.step), run_.path().c_str()));
     else
-      run_.log(format("done: %lld steps, %lld rows in %s, %.3g particle-steps/s, %lld neighbour rebuilds",
+      run_.log(format("done: %lld steps, %lld rows in %s, %.3g particle-steps/s, %lld neighbour rebuilds, "
+                      "%lld checkpoints in %.3g s (%.2g%% of the wall time)",
                       static_cast<long long>(st_.step), static_cast<long long>(r.rows), format_duration(r.wall_seconds).c_str(),
-                      r.particle_steps_per_second, static_cast<long long>(engine_.neighbours().builds)));
+                      r.particle_steps_per_second, static_cast<long long>(engine_.neighbours().builds),
+                      static_cast<long long>(checkpoints_), checkpoint_seconds_,
+                      100 * checkpoint_seconds_ / std::max(r.wall_seconds, 1e-9)));
     progress(true);
     return r;
   }
@@ -263,6 +269,8 @@ class Driver::Impl {
   double window_seconds_ = 0;
   Clock::time_point last_checkpoint_, last_flush_, last_progress_;
   std::int64_t steps_at_progress_ = 0, last_checkpoint_step_ = -1;
+  std::int64_t checkpoints_ = 0;     // written by this process
+  double checkpoint_seconds_ = 0;    // and the wall time they took (series flush and copy included)
 };
 
 Driver::Driver(const Profile& profile, RunDirectory& run, State& st, SeriesWriter& series, const RunOptions& options)
