@@ -20,6 +20,7 @@ if(DEFINED CACHE{JAMDEM_PORTABLE_TWIN})
 endif()
 option(JAMDEM_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(JAMDEM_BUILD_BENCH "Build the Google Benchmark kernels" ON)
+option(JAMDEM_FUZZ "Build the libFuzzer targets of tests/fuzz/, everything under ASan and UBSan (clang only)" OFF)
 
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -34,6 +35,18 @@ find_package(CLI11 REQUIRED)
 # -ffp-contract=off: a vector loop and its scalar remainder must round alike. No -ffast-math: it would let the compiler reorder
 # sums, and results must not depend on how the compiler felt that day.
 add_compile_options(-Wall -Wextra -fno-math-errno -fno-trapping-math -ffp-contract=off)
+# The fuzzer build: coverage feedback in every object, so that libFuzzer sees
+# into the parsers' callees; the targets link libFuzzer itself (tests/fuzz/).
+if(JAMDEM_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "JAMDEM_FUZZ needs clang's libFuzzer: configure with -DCMAKE_C_COMPILER=clang -DCMAKE_CXX_COMPILER=clang++ in a build tree of its own")
+  endif()
+  # -fno-sanitize=alignment: clang 14 crashes emitting that check for the
+  # kernels' `omp simd aligned` (the GCC sanitizer leg of .ci/run checks it).
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize=alignment
+                      -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 # The default build is one binary for every x86-64 CPU: the engine is
 # compiled for baseline x86-64, and its hot kernels once per ISA path
 # (jamdem_isa_kernels below), chosen at run time (kernels/dispatch.hpp).
@@ -140,6 +153,9 @@ if(JAMDEM_BUILD_TESTS)
 endif()
 if(JAMDEM_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(JAMDEM_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 # The CPU check must run on any x86-64 CPU: it comes last on the command line,
