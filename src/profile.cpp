@@ -139,6 +139,12 @@ void check_keys(const toml::table& t, const std::string& source) {
       if (!has_kind(value, spec->kind))
         throw ProfileError(source + ": '" + path + "' must be " + kind_name(spec->kind) + " (" +
                            spec->help + ")");
+      // A real written as an integer must be one a double holds exactly
+      // (|n| <= 2^53): toml++ converts no other (found by tests/fuzz).
+      if (value.is_integer() && (spec->kind == Kind::Real || spec->kind == Kind::Rate) && !value.value<double>())
+        throw ProfileError(source + ": '" + path + "' = " + std::to_string(*value.value<std::int64_t>()) +
+                           " is an integer beyond 2^53, which no real number holds exactly; write it as a real, "
+                           "with a decimal point or an exponent (e.g. 5e16)");
     }
   }
 }

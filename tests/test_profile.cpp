@@ -64,6 +64,20 @@ TEST(Profile, ParticleCountFitsTheNeighbourListsIndexWidths) {
   }
 }
 
+// A real key given an integer no double holds exactly (beyond 2^53) was an
+// uncaught std::bad_optional_access (libFuzzer, tests/fuzz/fuzz_profile).
+TEST(Profile, AnIntegerBeyondTwoToThe53IsRefusedForARealKey) {
+  EXPECT_EQ(error_of("[scene]\ndensity = 9007199254740992\n"), "(no error)");  // 2^53: exact
+  const std::string big = "50000000000000001";
+  for (const std::string& e : {error_of("[numerics]\ndt_over_tc = " + big + "\n"),
+                               error_of("", {"numerics.dt_over_tc=" + big})}) {
+    EXPECT_NE(e.find("'numerics.dt_over_tc' = " + big + " is an integer beyond 2^53"), std::string::npos) << e;
+    EXPECT_NE(e.find("write it as a real"), std::string::npos) << e;
+  }
+  const std::string rate = error_of("[protocol]\nrate = -9007199254740993\n");
+  EXPECT_NE(rate.find("'protocol.rate' = -9007199254740993 is an integer beyond 2^53"), std::string::npos) << rate;
+}
+
 TEST(Profile, BadInputNamesTheKeyAndTheFix) {
   EXPECT_NE(error_of("[scene]\nparticle = 5\n").find("unknown key 'scene.particle'"), std::string::npos);
   EXPECT_NE(error_of("[scene]\nparticle = 5\n").find("scene.particles"), std::string::npos);  // the fix
