@@ -151,14 +151,35 @@ h5::Handle open_dataset(hid_t file, const char* name) {
   return h5::Handle(h5::check(H5Dopen2(file, name, H5P_DEFAULT), std::string("open dataset ") + name), H5Dclose);
 }
 
+// Is dataset `ds` of `stored` elements laid out as write_dataset writes
+// one: a single chunk of its own length, Fletcher32 its only filter, and the
+// class and size of `type`? HDF5 1.10 trusts a file's chunk dimensions: where
+// a garbled file's exceed the chunk it stores, H5Dread copies past the end
+// of its own buffer (found by tests/fuzz/fuzz_checkpoint). So nothing else is
+// read.
+bool written_by_jamdem(hid_t ds, hid_t type, std::size_t stored) {
+  const h5::Handle dcpl(h5::check(H5Dget_create_plist(ds), "dataset creation"), H5Pclose);
+  const h5::Handle file_type(h5::check(H5Dget_type(ds), "dataset type"), H5Tclose);
+  hsize_t chunk = 0;
+  unsigned flags = 0, options = 0;
+  std::size_t values = 0;
+  return H5Pget_layout(dcpl) == H5D_CHUNKED && H5Pget_chunk(dcpl, 1, &chunk) == 1 &&
+         chunk == std::max<hsize_t>(stored, 1) && H5Pget_nfilters(dcpl) == 1 &&
+         H5Pget_filter2(dcpl, 0, &flags, &values, &options, 0, nullptr, nullptr) == H5Z_FILTER_FLETCHER32 &&
+         H5Tget_class(file_type) == H5Tget_class(type) && H5Tget_size(file_type) == H5Tget_size(type);
+}
+
 // Read a dataset of length n (or, with `at_most`, of any length up to n),
-// checking its shape before allocating anything.
+// checking its shape and layout before allocating or reading anything.
 template <class T>
 std::vector<T> read_dataset(hid_t file, const char* name, hid_t type, std::size_t n, bool at_most = false) {
   const h5::Handle ds = open_dataset(file, name);
   const std::size_t stored = dataset_length(ds);
   if (stored != n && !(at_most && stored < n))
     throw CheckpointError(std::string("dataset ") + name + " has the wrong length");
+  if (!written_by_jamdem(ds, type, stored))
+    throw CheckpointError(std::string("dataset ") + name +
+                          " is not laid out as jamdem writes it (one checksummed chunk; the file is corrupted)");
   n = stored;
   if (n == 0) return {};
   std::vector<T> v(n);

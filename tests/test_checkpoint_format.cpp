@@ -132,5 +132,28 @@ TEST_F(CheckpointFormat, AnotherVersionIsRefusedWithItsVersionNamed) {
   }
 }
 
+// What libFuzzer found in the reader (tests/fuzz/corpus/checkpoint/): each
+// file is refused with a CheckpointError, as a resume passes over it. One
+// declares chunks larger than it stores, which HDF5 1.10's H5Dread copied
+// past its own buffer (the ASan leg would fail here without the layout check).
+TEST_F(CheckpointFormat, WhatTheFuzzerFoundIsRefusedWithACheckpointError) {
+  const fs::path corpus = fs::path(JAMDEM_SOURCE_DIR) / "tests" / "fuzz" / "corpus" / "checkpoint";
+  int files = 0;
+  for (const auto& entry : fs::directory_iterator(corpus)) {
+    ++files;
+    std::string why = "(read back)";
+    try {
+      read_checkpoint(entry.path(), checkpoint_origin(entry.path()).profile);
+    } catch (const CheckpointError& e) {
+      why = e.what();
+    }
+    EXPECT_NE(why, "(read back)") << entry.path();
+    if (entry.path().filename().string().starts_with("crash-chunk")) {
+      EXPECT_NE(why.find("is not laid out as jamdem writes it"), std::string::npos) << why;
+    }
+  }
+  EXPECT_GE(files, 2);
+}
+
 }  // namespace
 }  // namespace jamdem::test
