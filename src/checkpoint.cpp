@@ -223,7 +223,9 @@ std::vector<fs::path> list_checkpoints(const fs::path& run) {
   std::error_code ec;
   for (const auto& e : fs::directory_iterator(run, ec)) {
     const std::string name = e.path().filename().string();
-    if (name.rfind("checkpoint-", 0) == 0 && name.size() > 14 && name.ends_with(".h5") &&
+    // 1 to 18 digits: a step std::stoll reads (jamdem writes 12; a longer
+    // name is no checkpoint of jamdem's, and stoll threw out_of_range on it)
+    if (name.rfind("checkpoint-", 0) == 0 && name.size() > 14 && name.size() <= 14 + 18 && name.ends_with(".h5") &&
         name.find_first_not_of("0123456789", 11) == name.size() - 3)
       out.push_back(e.path());
   }

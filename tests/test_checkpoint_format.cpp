@@ -132,6 +132,18 @@ TEST_F(CheckpointFormat, AnotherVersionIsRefusedWithItsVersionNamed) {
   }
 }
 
+// A stray file named like a checkpoint with a step beyond int64 is not
+// listed (sorting the list threw std::out_of_range from std::stoll).
+TEST_F(CheckpointFormat, ANameWithMoreDigitsThanAStepIsNoCheckpoint) {
+  for (const char* name : {"checkpoint-000000000007.h5", "checkpoint-99999999999999999999.h5",
+                           "checkpoint-000000000009.h5"})
+    std::ofstream(dir / name) << "x";
+  const std::vector<fs::path> listed = list_checkpoints(dir);
+  ASSERT_EQ(listed.size(), 2u);
+  EXPECT_EQ(listed[0].filename(), "checkpoint-000000000009.h5");
+  EXPECT_EQ(listed[1].filename(), "checkpoint-000000000007.h5");
+}
+
 // What libFuzzer found in the reader (tests/fuzz/corpus/checkpoint/): each
 // file is refused with a CheckpointError, as a resume passes over it. One
 // declares chunks larger than it stores, which HDF5 1.10's H5Dread copied
