@@ -187,6 +187,10 @@ RunResult resume_run(const fs::path& out, const RunOptions& options) {
   // must not make them another profile's.
   profile.resolved = text;
   const std::string series_path = (out / "series.h5").string();
+  if (!fs::exists(series_path) && !fs::exists(out / "series-at-checkpoint.h5") && list_checkpoints(out).empty())
+    throw RunDirectoryError("'" + out.string() + "' holds no checkpoint and no series.h5: the run was stopped before "
+                            "its first checkpoint, so there is nothing to resume; start it again with `jamdem run "
+                            "--overwrite`");
   if (!fs::exists(series_path) && !fs::exists(out / "series-at-checkpoint.h5"))
     throw RunDirectoryError("'" + out.string() + "' holds checkpoints but no series.h5 (nor its copy): a state as "
                             "`jamdem import` writes one, or a run whose series was deleted; start a run from it with "

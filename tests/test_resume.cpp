@@ -222,6 +222,20 @@ TEST_F(Resume, NoIntactCheckpointIsAClearErrorAndDeletesNothing) {
   EXPECT_TRUE(fs::exists(dir / "broken" / "series.h5"));
 }
 
+// A run killed before its first checkpoint (and its series) is refused as
+// one, not as an imported state "holding checkpoints" (the kill tests' first
+// kill lands there on a loaded machine).
+TEST_F(Resume, ARunStoppedBeforeItsFirstCheckpointSaysSo) {
+  ASSERT_EQ(run("early"), 0) << read_file(log);
+  for (const fs::path& c : list_checkpoints(dir / "early")) fs::remove(c);
+  fs::remove(dir / "early" / "series.h5");
+  fs::remove(dir / "early" / "series-at-checkpoint.h5");
+  EXPECT_NE(resume("early", 1), 0);
+  EXPECT_NE(read_file(log).find("holds no checkpoint and no series.h5: the run was stopped before its first "
+                                "checkpoint"), std::string::npos) << read_file(log);
+  EXPECT_EQ(read_file(log).find("holds checkpoints but no series.h5"), std::string::npos) << read_file(log);
+}
+
 TEST_F(Resume, ADamagedSeriesIsRestoredFromTheCopyOfTheLastCheckpoint) {
   ASSERT_EQ(run("reference"), 0) << read_file(log);
   Process p = start({"run", profile.string(), "--out", (dir / "torn").string()}, 2, log);
