@@ -137,5 +137,40 @@ TEST_F(CheckpointFormat, AnotherVersionIsRefusedWithItsVersionNamed) {
   }
 }
 
+// A stray file named like a checkpoint with a step beyond int64 is not
+// listed (sorting the list threw std::out_of_range from std::stoll).
+TEST_F(CheckpointFormat, ANameWithMoreDigitsThanAStepIsNoCheckpoint) {
+  for (const char* name : {"checkpoint-000000000007.h5", "checkpoint-99999999999999999999.h5",
+                           "checkpoint-000000000009.h5"})
+    std::ofstream(dir / name) << "x";
+  const std::vector<fs::path> listed = list_checkpoints(dir);
+  ASSERT_EQ(listed.size(), 2u);
+  EXPECT_EQ(listed[0].filename(), "checkpoint-000000000009.h5");
+  EXPECT_EQ(listed[1].filename(), "checkpoint-000000000007.h5");
+}
+
+// What libFuzzer found in the reader (tests/fuzz/corpus/checkpoint/): each
+// file is refused with a CheckpointError, as a resume passes over it. One
+// declares chunks larger than it stores, which HDF5 1.10's H5Dread copied
+// past its own buffer (the ASan leg would fail here without the layout check).
+TEST_F(CheckpointFormat, WhatTheFuzzerFoundIsRefusedWithACheckpointError) {
+  const fs::path corpus = fs::path(JAMDEM_SOURCE_DIR) / "tests" / "fuzz" / "corpus" / "checkpoint";
+  int files = 0;
+  for (const auto& entry : fs::directory_iterator(corpus)) {
+    ++files;
+    std::string why = "(read back)";
+    try {
+      read_checkpoint(entry.path(), checkpoint_origin(entry.path()).profile);
+    } catch (const CheckpointError& e) {
+      why = e.what();
+    }
+    EXPECT_NE(why, "(read back)") << entry.path();
+    if (entry.path().filename().string().starts_with("crash-chunk")) {
+      EXPECT_NE(why.find("is not laid out as jamdem writes it"), std::string::npos) << why;
+    }
+  }
+  EXPECT_GE(files, 2);
+}
+
 }  // namespace
 }  // namespace jamdem::test
