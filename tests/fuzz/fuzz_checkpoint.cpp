@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <string>
 
@@ -16,10 +17,14 @@
 namespace {
 
 // One file per fuzzing process, rewritten for every input: in /dev/shm where
-// there is one, so that no input waits on a disk.
+// there is one, so that no input waits on a disk; removed at exit.
 const std::filesystem::path& scratch_file() {
   static const std::filesystem::path file = [] {
     const std::filesystem::path dir = std::filesystem::exists("/dev/shm") ? "/dev/shm" : std::filesystem::temp_directory_path();
+    std::atexit([] {
+      std::error_code ec;
+      std::filesystem::remove(scratch_file(), ec);
+    });
     return dir / ("jamdem-fuzz-checkpoint-" + std::to_string(::getpid()) + ".h5");
   }();
   return file;
