@@ -314,12 +314,14 @@ class Driver::Impl {
     RunStatus s;
     s.phase = phase_name(st_.phase);
     s.step = st_.step;
-    s.total_steps = total_steps_;
+    // A pressure leg that ended before its phi_limit leaves the planned
+    // total too high: a finished run says 100%.
+    s.total_steps = st_.phase == Phase::Done ? st_.step : total_steps_;
     s.phi = phi();
     s.pressure = last_.pressure;
     s.energy_ratio = last_.energy_ratio;
     s.particle_steps_per_second = steps_per_s * static_cast<double>(profile_.scene.particles);
-    s.eta_seconds = steps_per_s > 0 ? static_cast<double>(total_steps_ - st_.step) / steps_per_s : 0;
+    s.eta_seconds = steps_per_s > 0 ? static_cast<double>(s.total_steps - st_.step) / steps_per_s : 0;
     s.last_checkpoint_step = last_checkpoint_step_;
     s.pid = ::getpid();
     s.updated = std::chrono::duration_cast<std::chrono::seconds>(std::chrono::system_clock::now().time_since_epoch()).count();
@@ -332,7 +334,7 @@ class Driver::Impl {
                           : "",
                       static_cast<long long>(s.step), s.phi, s.pressure, s.energy_ratio,
                       s.particle_steps_per_second, omp_get_max_threads(),
-                      100.0 * static_cast<double>(s.step) / static_cast<double>(total_steps_),
+                      100.0 * static_cast<double>(s.step) / static_cast<double>(s.total_steps),
                       format_duration(s.eta_seconds).c_str()));
     last_progress_ = Clock::now();
     steps_at_progress_ = st_.step;
