@@ -66,8 +66,7 @@ std::int64_t snapshot_nearest(const fs::path& run, double phi) {
     try {
       h5::Handle f(h5::check(H5Fopen(SnapshotWriter::file_of(run, k).c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "open"),
                    H5Fclose);
-      h5::Handle a(h5::check(H5Aopen(f, "phi", H5P_DEFAULT), "phi"), H5Aclose);
-      h5::check(H5Aread(a, H5T_NATIVE_DOUBLE, &at), "read phi");
+      at = h5::read_attribute<double>(f, "phi");
     } catch (const h5::Error& e) {
       throw BranchError("--from " + run.string() + ":phi=" + format("%g", phi) + ": snapshot " + std::to_string(k) +
                         " is unreadable (" + e.what() + ")");

@@ -51,10 +51,9 @@ class Driver::Impl {
     st_.phase_steps = ph.steps;
     if (phase == Phase::Compression) {
       begin_leg_output();
-      std::string what = describe_legs({leg()});
       run_.log(format("phase compression, leg %lld of %lld (", static_cast<long long>(st_.leg + 1),
                       static_cast<long long>(legs())) +
-               what.substr(7, what.size() - 8) +
+               describe_leg(leg()) +
                format("): %lld steps from phi = %.4f", static_cast<long long>(ph.steps), phi()));
     } else {
       run_.log(format("phase %s: %lld steps from phi = %.4f", phase_name(phase), static_cast<long long>(ph.steps), phi()));

@@ -138,21 +138,20 @@ double final_phi(const std::vector<Leg>& legs, double phi_start) {
   return phi_start;
 }
 
+std::string describe_leg(const Leg& l) {
+  const std::string rate = l.rate_label.empty() ? format("|edot_v| %.6g", l.rate) : "rate " + l.rate_label;
+  switch (l.kind) {
+    case Leg::Kind::Phi: return format("to phi %.6g at %s", l.phi, rate.c_str());
+    case Leg::Kind::Pressure:
+      return format("until p crosses %.6g, towards phi %.6g at %s", l.pressure, l.phi, rate.c_str());
+    case Leg::Kind::Hold: return format("hold for %.6g t_c", l.hold_time);
+  }
+  return "";
+}
+
 std::string describe_legs(const std::vector<Leg>& legs) {
   std::string out;
-  for (std::size_t k = 0; k < legs.size(); ++k) {
-    const Leg& l = legs[k];
-    const std::string rate = l.rate_label.empty() ? format("|edot_v| %.6g", l.rate) : "rate " + l.rate_label;
-    out += format("leg %zu: ", k);
-    switch (l.kind) {
-      case Leg::Kind::Phi: out += format("to phi %.6g at %s", l.phi, rate.c_str()); break;
-      case Leg::Kind::Pressure:
-        out += format("until p crosses %.6g, towards phi %.6g at %s", l.pressure, l.phi, rate.c_str());
-        break;
-      case Leg::Kind::Hold: out += format("hold for %.6g t_c", l.hold_time); break;
-    }
-    out += "\n";
-  }
+  for (std::size_t k = 0; k < legs.size(); ++k) out += format("leg %zu: ", k) + describe_leg(legs[k]) + "\n";
   return out;
 }
 

@@ -24,7 +24,10 @@ struct Leg {
 // when none does.
 double final_phi(const std::vector<Leg>& legs, double phi_start);
 
-// One line per leg, for the series attributes and the log.
+// "to phi 0.7 at rate XS": one leg, for the log.
+std::string describe_leg(const Leg& leg);
+
+// One line per leg ("leg 0: ..."), for the series attributes and the log.
 std::string describe_legs(const std::vector<Leg>& legs);
 
 // Markdown table of the keys of a leg (for the README).
