@@ -79,6 +79,7 @@ set(JAMDEM_KERNEL_SOURCES
   kernels/neighbours.cpp
   kernels/packed_particles.cpp
   kernels/contact_measurements.cpp
+  kernels/fire.cpp
   kernels/dispatch.cpp)
 set(JAMDEM_CORE_SOURCES
   src/material.cpp
@@ -86,6 +87,8 @@ set(JAMDEM_CORE_SOURCES
   src/profile.cpp
   src/prepare.cpp
   src/engine.cpp
+  src/minimiser.cpp
+  src/quasistatic.cpp
   src/observables.cpp
   src/rattlers.cpp
   src/h5.cpp

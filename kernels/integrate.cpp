@@ -8,25 +8,11 @@
 #include <limits>
 
 #include "kernels/isa_kernels.hpp"
+#include "kernels/move_helpers.hpp"
 
 namespace jamdem::JAMDEM_ISA_NS {
 
 namespace {
-
-// Wrap a reduced coordinate back into [0, 1), counting the image crossed.
-// s - 1 is exact for s in [1, 2) (Sterbenz); s + 1 for s in [-1, 0) rounds
-// by 2^-54 at most, and for s in [-2^-54, 0) it rounds to 1: then s stays
-// in its image as 0 (off by |s|; counting the crossing as well would put it
-// off by a box length). Written as selects, not branches, so that the
-// integration loop vectorises.
-inline void wrap(double& s, std::int32_t& image) {
-  const bool above = s >= 1.0, below = s < 0.0;
-  double w = above ? s - 1.0 : below ? s + 1.0 : s;
-  const bool rounded = w >= 1.0;
-  w = rounded ? 0.0 : w;
-  image += static_cast<std::int32_t>(above) - static_cast<std::int32_t>(below && !rounded);
-  s = w;
-}
 
 // A particle without contacts (a rattler) loses its velocity to the
 // background damping geometrically, ds -> keep ds a step. Left alone, its ds
@@ -92,20 +78,12 @@ double step(Particles& p, const NeighbourList& list, const Decomposition& thread
     wrap(z, imz[i]);
     dsx[i] = ux, dsy[i] = uy, dsz[i] = uz;
     sx[i] = x, sy[i] = y, sz[i] = z;
-    const double dx = minimum_image(x - sx0[i]);
-    const double dy = minimum_image(y - sy0[i]);
-    const double dz = minimum_image(z - sz0[i]);
-    const double d2 = dx * dx + dy * dy + dz * dz;
+    const double d2 = moved2_since_build(x, y, z, sx0[i], sy0[i], sz0[i]);
     poison += 0.0 * d2;
     max2 = std::max(max2, d2);
   }
   // Then its exports' new records, for the other threads' next force pass.
-  const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
-  const std::vector<std::uint32_t>& exports = threads.exports[t];
-  double* published = packed.published[buffer].data() + Record::kFields * threads.export_begin[t];
-  for (std::size_t e = 0; e < exports.size(); ++e)
-    PackedParticles::publish(p, exports[e], published + Record::kFields * e);
-  PackedParticles::publish_done();
+  publish_exports(p, threads, packed, buffer);
   return poison == 0 ? max2 : std::numeric_limits<double>::quiet_NaN();
 }
 

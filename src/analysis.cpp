@@ -46,6 +46,14 @@ double first_jamming(const std::vector<double>& phi, const std::vector<double>& 
   return std::numeric_limits<double>::quiet_NaN();
 }
 
+double first_isostatic(const std::vector<double>& phi, const std::vector<double>& C, double from) {
+  const std::size_t rows = std::min(phi.size(), C.size());
+  for (std::size_t i = 1; i < rows && std::isfinite(from); ++i)
+    if (phi[i] >= from && C[i] >= 6 && std::isfinite(C[i - 1]) && C[i - 1] < 6)
+      return phi[i - 1] + (6 - C[i - 1]) / (C[i] - C[i - 1]) * (phi[i] - phi[i - 1]);
+  return std::numeric_limits<double>::quiet_NaN();
+}
+
 namespace {
 
 std::vector<double> read_column(hid_t file, const std::string& name) {
@@ -110,8 +118,12 @@ std::string analyze_run(const fs::path& run) {
 
   toml::table summary{{"run", run.string()}, {"rows", static_cast<std::int64_t>(rows)},
                       {"events", static_cast<std::int64_t>(events)}};
-  const double phi_J = first_jamming(phi, K);
-  toml::table jamming{{"phi_J", phi_J}};
+  // A quasi-static run is at rest (no K): its first jamming is where its
+  // minimised states first become isostatic, C* = 6.
+  const bool quasistatic = H5Aexists(file, "driving") > 0 && h5::read_text_attribute(file, "driving") ==
+                                                                  "quasistatic";
+  const double phi_J = quasistatic ? first_isostatic(phi, C, phi.empty() ? 0.0 : phi.front()) : first_jamming(phi, K);
+  toml::table jamming{{"phi_J", phi_J}, {"criterion", quasistatic ? "C* = 6 (quasi-static: no K)" : "K = 1"}};
   // C* at jamming: the first defined value from phi_J on (right at jamming
   // every particle may still be a rattler).
   for (std::size_t i = 0; i < rows && std::isfinite(phi_J); ++i)
@@ -120,12 +132,7 @@ std::string analyze_run(const fs::path& run) {
       jamming.insert("coordination_nonrattler_at_phi", phi[i]);
       break;
     }
-  // Where C* first reaches the isostatic 6 (linear interpolation between rows).
-  for (std::size_t i = 1; i < rows && std::isfinite(phi_J); ++i)
-    if (phi[i] >= phi_J && C[i] >= 6 && std::isfinite(C[i - 1]) && C[i - 1] < 6) {
-      jamming.insert("phi_isostatic", phi[i - 1] + (6 - C[i - 1]) / (C[i] - C[i - 1]) * (phi[i] - phi[i - 1]));
-      break;
-    }
+  if (const double iso = first_isostatic(phi, C, phi_J); std::isfinite(iso)) jamming.insert("phi_isostatic", iso);
   summary.insert("jamming", jamming);
 
   // Elastic stretches after jamming: the rows outside every event, each

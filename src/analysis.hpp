@@ -4,7 +4,8 @@
 //
 // Definitions. First jamming phi_J: where K = E_k/E_p first falls through 1
 // (log-linear interpolation between rows), with C* there, and phi_isostatic,
-// where C* (without rattlers) first reaches 6 after it. The state line
+// where C* (without rattlers) first reaches 6 after it. A quasi-static run
+// (no K: its states are at rest) jams where C* first reaches 6. The state line
 // p = p0 (phi - phi_J) is fitted by least squares over each elastic stretch
 // after jamming (the rows between catalogued events, at least 5 of them), so
 // each event's shift of phi_J is the difference of the fits of the stretches
@@ -32,6 +33,10 @@ StateLine fit_state_line(const std::vector<double>& phi, const std::vector<doubl
 
 // phi where K first falls through 1 (NaN if it never does).
 double first_jamming(const std::vector<double>& phi, const std::vector<double>& K);
+
+// phi where C* first reaches the isostatic 6 from below at or after `from`
+// (linear interpolation between rows; NaN if it never does).
+double first_isostatic(const std::vector<double>& phi, const std::vector<double>& C, double from);
 
 // Datasets of RUN/series.h5 (e.g. "events/participant_fraction") as
 // doubles, in the order asked, from one opening of the file; a dataset the

@@ -21,7 +21,9 @@ namespace {
 // attribute is format_version (it was format, 1 to 4), and the revision.
 // 6: the protocol's legs (leg, legs_start_step, legs_start_box,
 // series_next_output_step); a version 5 checkpoint is read as one leg.
-constexpr std::int64_t kFormatVersion = 6;
+// 7: quasi-static legs (the FIRE minimisation in progress, the accepted
+// state); older checkpoints have none.
+constexpr std::int64_t kFormatVersion = 7;
 constexpr std::int64_t kOldestReadable = 5;
 
 // FNV-1a, 64 bit, over everything a checkpoint holds.
@@ -59,19 +61,29 @@ const char* first_column() {
   return first;
 }
 
-// The arrays of the event detector's and the snapshot schedule's memories
-// (id order, N or 0 long), named; for a State or a const State.
+// The arrays of the event detector's, the snapshot schedule's and the
+// quasi-static steps' memories (id order, N or 0 long), named, with the
+// format version that added each; for a State or a const State.
 template <class S>
 auto memory_arrays(S& st) {
   using Vector = std::conditional_t<std::is_const_v<S>, const std::vector<double>, std::vector<double>>;
+  struct Array {
+    const char* name;
+    Vector* values;
+    std::int64_t since;
+  };
   auto& reference = st.events.reference;
   auto& snapshot = st.snapshots.reference;
-  return std::vector<std::pair<const char*, Vector*>>{
-      {"event_reference_x", &reference.position[0]}, {"event_reference_y", &reference.position[1]},
-      {"event_reference_z", &reference.position[2]}, {"event_reference_vx", &reference.velocity[0]},
-      {"event_reference_vy", &reference.velocity[1]}, {"event_reference_vz", &reference.velocity[2]},
-      {"snapshot_reference_x", &snapshot[0]},         {"snapshot_reference_y", &snapshot[1]},
-      {"snapshot_reference_z", &snapshot[2]}};
+  auto& q = st.quasistatic;
+  return std::vector<Array>{
+      {"event_reference_x", &reference.position[0], 5},  {"event_reference_y", &reference.position[1], 5},
+      {"event_reference_z", &reference.position[2], 5},  {"event_reference_vx", &reference.velocity[0], 5},
+      {"event_reference_vy", &reference.velocity[1], 5}, {"event_reference_vz", &reference.velocity[2], 5},
+      {"snapshot_reference_x", &snapshot[0], 5},         {"snapshot_reference_y", &snapshot[1], 5},
+      {"snapshot_reference_z", &snapshot[2], 5},         {"quasistatic_accepted_sx", &q.accepted_s[0], 7},
+      {"quasistatic_accepted_sy", &q.accepted_s[1], 7},  {"quasistatic_accepted_sz", &q.accepted_s[2], 7},
+      {"quasistatic_accepted_imx", &q.accepted_image[0], 7}, {"quasistatic_accepted_imy", &q.accepted_image[1], 7},
+      {"quasistatic_accepted_imz", &q.accepted_image[2], 7}};
 }
 
 Columns columns_of(const State& st) {
@@ -126,6 +138,22 @@ void for_each_scalar(S& st, F&& f) {
   f("legs_start_step", st.legs_start_step, 6);
   f("legs_start_box", st.legs_start_box, 6);
   f("series_next_output_step", st.series.next_output_step, 6);
+  auto& q = st.quasistatic;
+  f("fire_tau", st.fire.tau, 7);
+  f("fire_alpha", st.fire.alpha, 7);
+  f("fire_positive", st.fire.positive, 7);
+  f("fire_iterations", st.fire.iterations, 7);
+  f("quasistatic_step_phi", q.step_phi, 7);
+  f("quasistatic_trial_phi", q.trial_phi, 7);
+  f("quasistatic_target_phi", q.target_phi, 7);
+  f("quasistatic_accepted_phi", q.accepted_phi, 7);
+  f("quasistatic_homing", q.homing, 7);
+  f("quasistatic_has_accepted", q.has_accepted, 7);
+  f("quasistatic_accepted_step", q.accepted_step, 7);
+  f("quasistatic_accepted_box", q.accepted_box, 7);
+  f("quasistatic_accepted_pressure", q.accepted_pressure, 7);
+  f("quasistatic_accepted_energy", q.accepted_energy, 7);
+  f("quasistatic_accepted_coordination", q.accepted_coordination, 7);
 }
 
 // A scalar as its attribute holds it.
@@ -144,7 +172,8 @@ std::uint64_t content_hash(const State& st, const Columns& c, const std::array<s
     const auto& v = c.*member;
     h.add(v.data(), v.size() * sizeof(ElementOf<decltype(member)>));
   });
-  for (const auto& [name, v] : memory_arrays(st)) h.add(v->data(), v->size() * sizeof(double));
+  for (const auto& a : memory_arrays(st))
+    if (a.since <= version) h.add(a.values->data(), a.values->size() * sizeof(double));
   for_each_scalar(st, [&](const char*, const auto& v, std::int64_t since) {
     if (since <= version) h.add(stored(v));
   });
@@ -218,15 +247,6 @@ T read_attribute(hid_t object, const char* name, hid_t type) {
   return v;
 }
 
-std::string read_text_attribute(hid_t object, const char* name) {
-  h5::Handle a(h5::check(H5Aopen(object, name, H5P_DEFAULT), std::string("attribute ") + name), H5Aclose);
-  h5::Handle type(h5::check(H5Aget_type(a), "type"), H5Tclose);
-  std::string s(H5Tget_size(type), '\0');
-  h5::check(H5Aread(a, type, s.data()), std::string("read attribute ") + name);
-  s.resize(std::strlen(s.c_str()));
-  return s;
-}
-
 // A checkpoint's format version, under its old name (format) before 5.
 std::int64_t format_version(hid_t file) {
   return read_attribute<std::int64_t>(file, H5Aexists(file, "format_version") > 0 ? "format_version" : "format",
@@ -271,7 +291,8 @@ fs::path write_checkpoint(const fs::path& run, const State& st, const std::strin
       write_dataset(file, name, h5::native_type<ElementOf<decltype(member)>>(), n, (c.*member).data());
     });
     write_dataset(file, "rng", H5T_NATIVE_UINT64, 4, rng.data());
-    for (const auto& [name, v] : memory_arrays(st)) write_dataset(file, name, H5T_NATIVE_DOUBLE, v->size(), v->data());
+    for (const auto& a : memory_arrays(st))
+      write_dataset(file, a.name, H5T_NATIVE_DOUBLE, a.values->size(), a.values->data());
     h5::write_attribute(file, "format_version", kFormatVersion);
     h5::write_attribute(file, "particles", static_cast<std::int64_t>(n));
     for_each_scalar(st, [&](const char* k, const auto& v, std::int64_t) { h5::write_attribute(file, k, stored(v)); });
@@ -302,13 +323,13 @@ State read_checkpoint(const fs::path& file_path, const std::string& profile) {
     h5::Handle file(h5::check(H5Fopen(file_path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "open"), H5Fclose);
     const std::int64_t version = format_version(file);
     if (version < kOldestReadable || version > kFormatVersion) {
-      const std::string by = H5Aexists(file, "revision") > 0 ? " by jamdem " + read_text_attribute(file, "revision") : "";
+      const std::string by = H5Aexists(file, "revision") > 0 ? " by jamdem " + h5::read_text_attribute(file, "revision") : "";
       throw CheckpointError("written" + by + " in checkpoint format version " + std::to_string(version) +
                             "; this jamdem reads versions " + std::to_string(kOldestReadable) + " to " +
                             std::to_string(kFormatVersion) + " only: finish the run with the jamdem that wrote it, or start it again with "
                             "`jamdem run --overwrite`");
     }
-    const std::string stored_profile = read_text_attribute(file, "profile");
+    const std::string stored_profile = h5::read_text_attribute(file, "profile");
     if (stored_profile != profile)
       throw CheckpointError("it belongs to another profile than RUN/profile.toml");
     // Nothing is sized from the particle count before a dataset's shape
@@ -327,7 +348,8 @@ State read_checkpoint(const fs::path& file_path, const std::string& profile) {
       std::copy(v.begin(), v.end(), (p.*member).begin());
     });
     const auto rng = read_dataset<std::uint64_t>(file, "rng", H5T_NATIVE_UINT64, 4);
-    for (const auto& [name, v] : memory_arrays(st)) *v = read_dataset<double>(file, name, H5T_NATIVE_DOUBLE, n, true);
+    for (const auto& a : memory_arrays(st))
+      if (a.since <= version) *a.values = read_dataset<double>(file, a.name, H5T_NATIVE_DOUBLE, n, true);
     st.rng.set_state({rng[0], rng[1], rng[2], rng[3]});
     for_each_scalar(st, [&](const char* k, auto& v, std::int64_t since) {
       using T = std::remove_reference_t<decltype(v)>;
@@ -354,7 +376,7 @@ CheckpointOrigin checkpoint_origin(const fs::path& file_path) {
   h5::quiet();
   try {
     h5::Handle file(h5::check(H5Fopen(file_path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), "open"), H5Fclose);
-    return {read_text_attribute(file, "profile"), read_text_attribute(file, "revision"),
+    return {h5::read_text_attribute(file, "profile"), h5::read_text_attribute(file, "revision"),
             read_attribute<std::int64_t>(file, "content_hash", H5T_NATIVE_INT64)};
   } catch (const h5::Error& e) {
     throw CheckpointError("cannot read " + file_path.string() + ": " + e.what());

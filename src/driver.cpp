@@ -6,13 +6,16 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include "src/checkpoint.hpp"
 #include "src/engine.hpp"
 #include "src/events.hpp"
 #include "src/format.hpp"
+#include "src/minimiser.hpp"
 #include "src/observables.hpp"
 #include "src/prepare.hpp"
+#include "src/quasistatic.hpp"
 #include "src/run_directory.hpp"
 #include "src/series_writer.hpp"
 #include "src/signals.hpp"
@@ -37,6 +40,7 @@ class Driver::Impl {
         snapshots_(run.path(), st.snapshots.count), dt_(phase_dt(profile, st.phase)), solid_(solid_volume(st.particles)),
         adapt_threads_(options.adapt_threads), tuner_(omp_get_max_threads()) {
     total_steps_ = protocol_steps(profile);
+    if (profile.protocol.quasistatic()) minimiser_ = std::make_unique<Minimiser>(profile, st);
   }
 
   void enter(Phase phase) { enter(phases_[static_cast<std::size_t>(phase)]); }
@@ -49,6 +53,7 @@ class Driver::Impl {
     st_.phase = ph.phase;
     st_.strain_rate = ph.rate;
     st_.phase_steps = ph.steps;
+    if (phase == Phase::Compression && minimiser_) begin_quasistatic_leg();
     if (phase == Phase::Compression) {
       begin_leg_output();
       run_.log(format("phase compression, leg %lld of %lld (", static_cast<long long>(st_.leg + 1),
@@ -142,7 +147,14 @@ class Driver::Impl {
   const Leg& leg() const { return profile_.protocol.legs[static_cast<std::size_t>(st_.leg)]; }
   bool holding() const { return st_.phase == Phase::Compression && st_.strain_rate == 0; }
   // +1 where the leg raises phi, -1 where it lowers it, 0 in a hold.
-  double phi_direction() const { return st_.strain_rate < 0 ? 1 : st_.strain_rate > 0 ? -1 : 0; }
+  // A quasi-static leg's box holds still between its steps: its direction is its target's.
+  double phi_direction() const {
+    if (minimiser_ && st_.phase == Phase::Compression) {
+      const QuasistaticMemory& m = st_.quasistatic;
+      return m.target_phi > m.accepted_phi ? 1 : m.target_phi < m.accepted_phi ? -1 : 0;
+    }
+    return st_.strain_rate < 0 ? 1 : st_.strain_rate > 0 ? -1 : 0;
+  }
 
   // Where the leg's rows and snapshots begin: the phi levels (multiples of
   // output.every_phi from phi_start, in the leg's direction), or in a hold
@@ -230,6 +242,14 @@ class Driver::Impl {
   // One block of steps: up to the next output step (which it measures), the
   // next step-count checkpoint, the end of the phase, or kBlock steps.
   void advance() {
+    if (minimiser_ && st_.phase == Phase::Compression)
+      advance_quasistatic();
+    else
+      advance_dynamics();
+    housekeeping();
+  }
+
+  void advance_dynamics() {
     const Output& o = profile_.output;
     std::int64_t limit = std::min(st_.phase_start_step + st_.phase_steps, st_.step + kBlock);
     if (o.checkpoint_every_steps > 0)
@@ -280,19 +300,165 @@ class Driver::Impl {
                           event->truncated ? ", truncated by the end of the leg" : ""));
         }
       }
+    } catch (const h5::Error& e) {
+      throw output_error(e);
+    }
+  }
+
+  h5::Error output_error(const h5::Error& e) const {
+    return h5::Error(std::string(e.what()) + ": could not write the run's output (is the disk full or read-only?). "
+                     "The last checkpoint and the output up to it are intact: make room, then `jamdem resume " +
+                     run_.path().string() + "`");
+  }
+
+  // After every block: flushes, checkpoints and the progress line, when due.
+  void housekeeping() {
+    const Output& o = profile_.output;
+    try {
       if (seconds_since(last_flush_) >= o.flush_every_s) {
         series_.flush();
         last_flush_ = Clock::now();
       }
     } catch (const h5::Error& e) {
-      throw h5::Error(std::string(e.what()) + ": could not write the run's output (is the disk full or read-only?). "
-                      "The last checkpoint and the output up to it are intact: make room, then `jamdem resume " +
-                      run_.path().string() + "`");
+      throw output_error(e);
     }
     if ((o.checkpoint_every_s > 0 && seconds_since(last_checkpoint_) >= o.checkpoint_every_s) ||
         (o.checkpoint_every_steps > 0 && st_.step % o.checkpoint_every_steps == 0))
       checkpoint();
     if (seconds_since(last_progress_) >= o.progress_every_s) progress(false);
+  }
+
+  // A quasi-static leg begins at the state the last one (or the preparation)
+  // left: minimised there first, then strain steps towards its target.
+  void begin_quasistatic_leg() {
+    QuasistaticMemory& m = st_.quasistatic;
+    m.target_phi = leg().phi;
+    m.trial_phi = m.accepted_phi = phi_exact();
+    m.step_phi = profile_.quasistatic.step_phi;
+    m.homing = false;
+    m.has_accepted = false;
+    st_.strain_rate = 0;  // the box holds still while FIRE minimises
+    st_.phase_steps = std::numeric_limits<std::int64_t>::max() / 4;  // until the target: set then
+    minimiser_->start();
+  }
+
+  // Set the box to volume fraction phi and start minimising there.
+  void strain_to(double phi) {
+    st_.quasistatic.trial_phi = phi;
+    st_.phase_start_box = std::cbrt(solid_ / phi);
+    minimiser_->start();
+  }
+
+  // One block of FIRE iterations; at a minimised state, its row, the event
+  // test, and the next strain step (or the step undone and halved, or the
+  // end of the leg).
+  void advance_quasistatic() {
+    const Quasistatic& q = profile_.quasistatic;
+    QuasistaticMemory& m = st_.quasistatic;
+    std::int64_t block = std::min(kBlock, q.max_iterations - st_.fire.iterations);
+    const std::int64_t every = profile_.output.checkpoint_every_steps;
+    if (every > 0) block = std::min(block, (st_.step / every + 1) * every - st_.step);
+    const Minimiser::Outcome o = minimiser_->run(block);
+    if (!o.converged && st_.fire.iterations < q.max_iterations) return;
+    minimiser_->measure();
+    const double L = st_.box_length(dt_);
+    const MeasuredState measured{st_, minimiser_->contacts(), minimiser_->neighbours(), nullptr, st_.step, L, 1.0};
+    SeriesMemory before = st_.series;
+    Sample row = observe(profile_, measured, st_.series);
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    row.pressure_kinetic = row.kinetic_energy = row.energy_ratio = nan;  // at rest: no K in AQS
+    row.affine_kinetic_energy = row.affine_energy_ratio = nan;
+    row.minimisation_iterations = st_.fire.iterations;
+    row.minimisation_residual = o.residual;
+    row.minimisation_converged = o.converged ? 1 : 0;
+    const double V = L * L * L, Va = std::pow(m.accepted_box, 3);
+    const double dissipated = m.has_accepted ? step_dissipation(m.accepted_pressure, Va, m.accepted_energy,
+                                                                row.pressure, V, row.potential_energy)
+                                             : 0;
+    // Below jamming every step's work relaxes away (the states have E_p = 0
+    // to the tolerance): events are counted from a jammed state on, one
+    // whose non-rattlers are at least isostatic (C* >= 6).
+    const bool event = m.has_accepted && m.accepted_coordination >= kIsostatic &&
+                       is_quasistatic_event(dissipated, m.accepted_energy, row.potential_energy, q.dissipation);
+    if (m.has_accepted && judge_step(m, event, q) == StepVerdict::Undo) {
+      st_.series = before;  // the row is not written
+      restore_accepted(m, st_.particles);
+      strain_to(next_trial_phi(m.accepted_phi, m.target_phi, m.step_phi));
+      return;
+    }
+    row.bulk_modulus = m.has_accepted && !event ? (row.pressure - m.accepted_pressure) / (-std::log(V / Va)) : nan;
+    try {
+      last_ = row;
+      series_.append(row);
+      st_.series.rows = series_.rows();
+      if (!o.converged) {
+        run_.log(format("the minimisation at phi = %.6f stopped at quasistatic.max_iterations = %lld with max |F| = "
+                        "%.3g k_n <d> (the tolerance is %.3g); its row is flagged (minimisation_converged = 0)",
+                        row.phi, static_cast<long long>(q.max_iterations), o.residual, q.force_tolerance));
+        if (q.stop_unconverged) {
+          checkpoint();
+          throw std::runtime_error(format("the minimisation at phi = %.6f did not converge within %lld iterations "
+                                          "(max |F| = %.3g k_n <d>): raise quasistatic.max_iterations or "
+                                          "quasistatic.force_tolerance, or set quasistatic.unconverged = \"continue\"",
+                                          row.phi, static_cast<long long>(q.max_iterations), o.residual));
+        }
+      }
+      if (event) catalogue_quasistatic_event(row, dissipated);
+    } catch (const h5::Error& e) {
+      throw output_error(e);
+    }
+    m.accepted_phi = m.trial_phi;
+    remember_accepted(m, st_.particles, st_.step, L, row.pressure, row.potential_energy, row.coordination_nonrattler);
+    const bool reached = m.accepted_phi == m.target_phi;
+    if (reached || pressure_reached()) {
+      if (!reached)
+        run_.log(format("leg %lld: p = %.4g has crossed %.4g at phi = %.5f; the leg ends here",
+                        static_cast<long long>(st_.leg + 1), row.pressure, leg().pressure, row.phi));
+      st_.phase_steps = st_.step - st_.phase_start_step;
+      return;
+    }
+    strain_to(next_trial_phi(m.accepted_phi, m.target_phi, m.step_phi));
+  }
+
+  // An event between the last accepted state and this one (row).
+  void catalogue_quasistatic_event(const Sample& row, double dissipated) {
+    const QuasistaticMemory& m = st_.quasistatic;
+    Event e;
+    e.start_step = m.accepted_step;
+    e.end_step = row.step;
+    e.phi_start = m.accepted_phi;
+    e.phi_end = row.phi;
+    e.peak_energy_ratio = std::numeric_limits<double>::quiet_NaN();
+    e.pressure_before = m.accepted_pressure;
+    e.pressure_after = row.pressure;
+    e.coordination_before = m.accepted_coordination;
+    e.coordination_after = row.coordination_nonrattler;
+    e.energy_released = dissipated;
+    e.leg = st_.leg;
+    std::vector<double> before[3];
+    accepted_positions(m, before);
+    const Frame after = frame_of(st_.particles, nullptr);
+    measure_participants(before, after.position, row.box_length,
+                         profile_.events.displacement * profile_.scene.mean_diameter, e);
+    series_.append(e);
+    ++st_.events.events;
+    run_.log(format("event %lld: phi %.6f -> %.6f, p %.4g -> %.4g, released %.3g (%.2g of E_p), %lld particles (%.1f%%)",
+                    static_cast<long long>(st_.events.events), e.phi_start, e.phi_end, e.pressure_before,
+                    e.pressure_after, dissipated, dissipated / m.accepted_energy,
+                    static_cast<long long>(e.participants), 100 * e.participant_fraction));
+  }
+
+  // The share of the quasi-static legs' travel in phi done.
+  double quasistatic_fraction() const {
+    double total = 0, done = 0, phi = profile_.protocol.phi_start;
+    for (std::int64_t k = 0; k < legs(); ++k) {
+      const double target = profile_.protocol.legs[static_cast<std::size_t>(k)].phi, travel = std::abs(target - phi);
+      total += travel;
+      if (k < st_.leg) done += travel;
+      if (k == st_.leg) done += std::abs(st_.quasistatic.accepted_phi - phi);
+      phi = target;
+    }
+    return total > 0 ? done / total : 1;
   }
 
   // Windows of at least a second of stepping feed the thread tuner.
@@ -316,6 +482,14 @@ class Driver::Impl {
     // A pressure leg that ended before its phi_limit leaves the planned
     // total too high: a finished run says 100%.
     s.total_steps = st_.phase == Phase::Done ? st_.step : total_steps_;
+    // Quasi-static legs: their FIRE iterations so far over the share of
+    // their travel in phi done (the planned total is only an estimate).
+    if (minimiser_ && st_.phase == Phase::Compression) {
+      const double done = quasistatic_fraction();
+      if (done > 0)
+        s.total_steps = std::max(st_.step, st_.legs_start_step + static_cast<std::int64_t>(
+                                                                     static_cast<double>(st_.step - st_.legs_start_step) / done));
+    }
     s.phi = phi();
     s.pressure = last_.pressure;
     s.energy_ratio = last_.energy_ratio;
@@ -344,6 +518,7 @@ class Driver::Impl {
   State& st_;
   SeriesWriter& series_;
   Engine engine_;
+  std::unique_ptr<Minimiser> minimiser_;  // quasi-static legs only
   std::vector<PhasePlan> phases_;
   SnapshotWriter snapshots_;
   double dt_, solid_;

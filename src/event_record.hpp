@@ -4,6 +4,7 @@
 // events as one that never stopped.
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "src/frame.hpp"
@@ -27,6 +28,10 @@ struct Event {
   // last row, its "after" values are those reached by then.
   std::int64_t truncated = 0;
   std::int64_t leg = 0;  // of the protocol (src/legs.hpp)
+  // Quasi-static events (src/quasistatic.hpp): the work done on the packing
+  // across the step less its gain in E_p, the energy the rearrangement
+  // dissipated; NaN for dynamic events.
+  double energy_released = std::numeric_limits<double>::quiet_NaN();
 };
 
 // What the detector carries between rows (part of the State: checkpointed).

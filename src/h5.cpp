@@ -1,5 +1,7 @@
 #include "src/h5.hpp"
 
+#include <cstring>
+
 namespace jamdem::h5 {
 
 hid_t check(hid_t id, const std::string& what) {
@@ -48,6 +50,15 @@ void write_attribute(hid_t object, const std::string& name, const std::string& v
   check(H5Tset_size(type, value.size() + 1), "string size");  // with the terminating NUL
   check(H5Tset_strpad(type, H5T_STR_NULLTERM), "string padding");
   write_raw(object, name, type, value.c_str());
+}
+
+std::string read_text_attribute(hid_t object, const char* name) {
+  Handle a(check(H5Aopen(object, name, H5P_DEFAULT), std::string("attribute ") + name), H5Aclose);
+  Handle type(check(H5Aget_type(a), "type"), H5Tclose);
+  std::string s(H5Tget_size(type), '\0');
+  check(H5Aread(a, type, s.data()), std::string("read attribute ") + name);
+  s.resize(std::strlen(s.c_str()));
+  return s;
 }
 
 }  // namespace jamdem::h5

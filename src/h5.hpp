@@ -80,6 +80,9 @@ T read_attribute(hid_t object, const char* name) {
   return v;
 }
 
+// A text attribute of `object`.
+std::string read_text_attribute(hid_t object, const char* name);
+
 void write_attribute(hid_t object, const std::string& name, double value);
 void write_attribute(hid_t object, const std::string& name, std::int64_t value);
 void write_attribute(hid_t object, const std::string& name, const std::string& value);

@@ -12,14 +12,24 @@ namespace jamdem {
 
 Sample observe(const Profile& profile, const Engine& engine, SeriesMemory& memory) {
   const State& st = engine.state();
+  const std::int64_t step = st.step - 1;  // the measured step is the one just advanced from
+  const MeasuredState m{st,   engine.contacts(), engine.neighbours(), &engine.velocities(), step,
+                        st.box_length_at(step, engine.dt()), engine.inv_mass_scale_at(step)};
+  Sample s = observe(profile, m, memory);
+  s.time = compression_time(profile, st, step);
+  return s;
+}
+
+Sample observe(const Profile& profile, const MeasuredState& m, SeriesMemory& memory) {
+  const State& st = m.state;
   const Particles& p = st.particles;
-  const ContactMeasurements& c = engine.contacts();
+  const ContactMeasurements& c = m.contacts;
   const std::size_t n = p.size();
   const double nan = std::numeric_limits<double>::quiet_NaN();
   Sample s;
-  s.step = st.step - 1;  // the measured step is the one just advanced from
-  s.time = compression_time(profile, st, s.step);
-  s.box_length = st.box_length_at(s.step, engine.dt());
+  s.step = m.step;
+  s.time = nan;
+  s.box_length = m.box_length;
   const double L = s.box_length, V = L * L * L;
   s.phi = solid_volume(p) / V;
   s.strain_rate = st.strain_rate;
@@ -30,13 +40,12 @@ Sample observe(const Profile& profile, const Engine& engine, SeriesMemory& memor
   std::int64_t ends = 0;
   // Sums in id order: the same bits whatever the particles' memory order.
   const std::vector<std::uint32_t> index = p.index_of_id();
-  const Velocities& v = engine.velocities();
-  const double inv_mass_scale = engine.inv_mass_scale_at(s.step);  // 1 but under growth
+  const Velocities* v = m.velocities;
   for (std::uint32_t i : index) {
     for (int k = 0; k < 6; ++k) w[k] += c.virial[k][i];
     ep += c.energy[i];
-    const double inv_m = p.inv_mass[i] * inv_mass_scale;
-    ek += 0.5 * (v.x[i] * v.x[i] + v.y[i] * v.y[i] + v.z[i] * v.z[i]) / inv_m;
+    const double inv_m = p.inv_mass[i] * m.inv_mass_scale;
+    if (v) ek += 0.5 * (v->x[i] * v->x[i] + v->y[i] * v->y[i] + v->z[i] * v->z[i]) / inv_m;
     mass += 1 / inv_m;
     overlap_sum += c.overlap_sum[i];
     overlap_max = std::max(overlap_max, c.overlap_max[i]);
@@ -56,7 +65,7 @@ Sample observe(const Profile& profile, const Engine& engine, SeriesMemory& memor
   s.affine_energy_ratio = ep > 0 ? s.affine_kinetic_energy / ep : std::numeric_limits<double>::infinity();
   s.contacts = ends / 2;
   s.coordination = static_cast<double>(ends) / static_cast<double>(n);
-  const NeighbourList& list = engine.neighbours();
+  const NeighbourList& list = m.list;
   const RattlerCount r = remove_rattlers(list.offset, list.neighbour, c.in_contact);
   s.rattler_fraction = static_cast<double>(r.rattlers) / static_cast<double>(n);
   s.coordination_nonrattler = r.rattlers < static_cast<std::int64_t>(n)

@@ -5,6 +5,7 @@
 // and any memory order.
 #include <array>
 #include <cstdint>
+#include <limits>
 
 #include "src/engine.hpp"
 
@@ -32,7 +33,26 @@ struct Sample {
   double overlap_max = 0;   // relative to <d>
   double overlap_mean = 0;  // relative to <d>
   std::int64_t leg = 0;     // of the protocol (src/legs.hpp)
+  // Quasi-static legs (src/quasistatic.hpp): the FIRE iterations of this
+  // state's minimisation, its residual max |F_i| / (k_n <d>), and whether it
+  // converged (1) or stopped at the cap (0); 0, NaN and -1 in dynamic rows.
+  std::int64_t minimisation_iterations = 0;
+  double minimisation_residual = std::numeric_limits<double>::quiet_NaN();
+  std::int64_t minimisation_converged = -1;
 };
+
+// What a row is computed from: the contact measurements of a force pass at
+// `step`, the lists they index, and the velocities (none: at rest).
+struct MeasuredState {
+  const State& state;
+  const ContactMeasurements& contacts;
+  const NeighbourList& list;
+  const Velocities* velocities;
+  std::int64_t step;
+  double box_length;
+  double inv_mass_scale;  // 1 but under growth
+};
+Sample observe(const Profile& profile, const MeasuredState& m, SeriesMemory& memory);
 
 // The sample of the step just advanced with measure = true. `memory` holds
 // the previous row (for the bulk modulus) and is updated.

@@ -44,7 +44,13 @@ std::int64_t protocol_steps(const Profile& profile) {
     if (ph.phase != Phase::Compression) steps += ph.steps;
   double phi = profile.protocol.phi_start;
   for (std::size_t k = 0; k < profile.protocol.legs.size(); ++k) {
-    steps += leg_plan(profile, static_cast<std::int64_t>(k), phi).steps;
+    const Leg& leg = profile.protocol.legs[k];
+    // A quasi-static leg's steps are FIRE iterations, known only as they
+    // come: counted at kQuasistaticIterationsEstimate a strain step.
+    steps += profile.protocol.quasistatic()
+                 ? static_cast<std::int64_t>(std::ceil(std::abs(leg.phi - phi) / profile.quasistatic.step_phi)) *
+                       kQuasistaticIterationsEstimate
+                 : leg_plan(profile, static_cast<std::int64_t>(k), phi).steps;
     if (profile.protocol.legs[k].kind != Leg::Kind::Hold) phi = profile.protocol.legs[k].phi;
   }
   return steps;

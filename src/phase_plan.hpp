@@ -39,7 +39,10 @@ std::vector<PhasePlan> phase_plan(const Profile& p);
 PhasePlan leg_plan(const Profile& p, std::int64_t leg, double phi);
 
 // Steps of the whole protocol (preparation and legs; a pressure leg counted
-// to its phi_limit, and the legs after it from there).
+// to its phi_limit, and the legs after it from there). Quasi-static legs
+// count kQuasistaticIterationsEstimate FIRE iterations a strain step: an
+// estimate, for the progress line and campaign status.
+inline constexpr std::int64_t kQuasistaticIterationsEstimate = 1000;
 std::int64_t protocol_steps(const Profile& profile);
 
 }  // namespace jamdem

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <map>
+#include <numbers>
 #include <sstream>
 #include <toml++/toml.h>
 
@@ -50,7 +52,8 @@ const Key kKeys[] = {
     {"protocol.repeat", Kind::Integer, "1", "run [[protocol.legs]] this many times over (loading cycles)"},
     {"protocol.driving", Kind::String, "\"strain\"",
      "how the legs change phi: \"strain\" (the box deforms, the particles follow affinely) or \"growth\" (a "
-     "fixed box, every diameter and mass growing at the rate that gives the same dphi/dt; README, Growth)"},
+     "fixed box, every diameter and mass growing at the rate that gives the same dphi/dt; README, Growth) or "
+     "\"quasistatic\" (affine strain steps, each followed by FIRE energy minimisation; README, Quasi-static)"},
     {"numerics.dt_over_tc", Kind::Real, "0.1",
      "time step as a fraction of t_c of the two smallest spheres (the speed-accuracy ensembles' choice; the paper's is 0.02)"},
     {"numerics.prepare_dt_over_tc", Kind::Real, "",
@@ -65,6 +68,16 @@ const Key kKeys[] = {
     {"events.fall", Kind::Real, "10.0", "and ends where K/K_a is back within this factor of the baseline"},
     {"events.displacement", Kind::Real, "0.1",
      "participants moved (non-affinely) more than this over the event, in <d>"},
+    {"quasistatic.dphi", Kind::Real, "1e-4", "strain step in phi of quasi-static legs (refined around events)"},
+    {"quasistatic.force_tolerance", Kind::Real, "1e-10",
+     "a state is minimised when every particle's net force is at most this times k_n <d>"},
+    {"quasistatic.max_iterations", Kind::Integer, "1000000", "FIRE iterations a minimisation may take"},
+    {"quasistatic.unconverged", Kind::String, "\"stop\"",
+     "a minimisation that reaches max_iterations: \"stop\" the run (checkpointed), or \"continue\" with "
+     "the state flagged in the series"},
+    {"quasistatic.refine", Kind::Integer, "4", "halve a step that holds an event up to this many times (dphi / 2^refine)"},
+    {"quasistatic.dissipation", Kind::Real, "1e-6",
+     "an event is a step whose work -p dV exceeds the gain in E_p by more than this fraction of E_p"},
     {"output.checkpoint_every_s", Kind::Real, "600.0", "checkpoint at least this often (wall s); 0: never by time"},
     {"output.checkpoint_every_steps", Kind::Integer, "0", "checkpoint every this many steps; 0: never by steps"},
     {"snapshots.every_phi", Kind::Real, "0.005",
@@ -325,8 +338,8 @@ Profile parse_profile(const std::string& text, const std::string& source,
                               : "must be below protocol.phi_start: a positive rate decompresses");
   }
   pr.driving = t.at_path("protocol.driving").value<std::string>().value();
-  check.require(pr.driving == "strain" || pr.driving == "growth", "protocol.driving",
-                "must be \"strain\" or \"growth\" (got \"" + pr.driving + "\")");
+  check.require(pr.driving == "strain" || pr.driving == "growth" || pr.driving == "quasistatic", "protocol.driving",
+                "must be \"strain\", \"growth\" or \"quasistatic\" (got \"" + pr.driving + "\")");
   {
     LegDefaults d{pr.phi_start, pr.phi_end, std::abs(pr.rate), pr.rate_label, pr.repeat};
     const toml::table& protocol = *t["protocol"].as_table();
@@ -407,6 +420,40 @@ Profile parse_profile(const std::string& text, const std::string& source,
   check.require(ev.fall >= 1, "events.fall", "must be at least 1");
   check.require(ev.rise > ev.fall, "events.rise", "must exceed events.fall");
   check.require(ev.displacement > 0, "events.displacement", "must be positive");
+
+  Quasistatic& q = p.quasistatic;
+  q.step_phi = number(t, "quasistatic.dphi");
+  check.require(q.step_phi > 0 && q.step_phi <= 0.01, "quasistatic.dphi",
+                "must be positive and at most 0.01 (a strain step in phi; 1e-4 is the default)");
+  q.force_tolerance = number(t, "quasistatic.force_tolerance");
+  {
+    // A force is known to about k_n times the rounding of a position, eps L:
+    // a tolerance within a few dozen of that no double can reach.
+    double phi_min = pr.phi_start;
+    for (const Leg& l : pr.legs)
+      if (l.kind != Leg::Kind::Hold) phi_min = std::min(phi_min, l.phi);
+    const double box = std::cbrt(static_cast<double>(s.particles) * std::numbers::pi / 6 / phi_min);  // in <d>
+    const double floor = 64 * std::numeric_limits<double>::epsilon() * box;
+    check.require(q.force_tolerance > 0, "quasistatic.force_tolerance", "must be positive (1e-10 is the default)");
+    check.require(q.force_tolerance >= floor, "quasistatic.force_tolerance",
+                  format("= %g is below what double positions resolve in this box (forces are known to about k_n "
+                         "eps L, here %.2g k_n <d>): use at least %.2g",
+                         q.force_tolerance, floor / 64, floor));
+  }
+  q.max_iterations = t.at_path("quasistatic.max_iterations").value<std::int64_t>().value();
+  check.require(q.max_iterations >= 1, "quasistatic.max_iterations", "must be at least 1 (1000000 is the default)");
+  const std::string unconverged = t.at_path("quasistatic.unconverged").value<std::string>().value();
+  check.require(unconverged == "stop" || unconverged == "continue", "quasistatic.unconverged",
+                "must be \"stop\" or \"continue\" (got \"" + unconverged + "\")");
+  q.stop_unconverged = unconverged == "stop";
+  q.refine = t.at_path("quasistatic.refine").value<std::int64_t>().value();
+  check.require(q.refine >= 0 && q.refine <= 30, "quasistatic.refine", "must lie between 0 and 30 (halvings of dphi)");
+  q.dissipation = number(t, "quasistatic.dissipation");
+  check.require(q.dissipation > 0, "quasistatic.dissipation", "must be positive (a fraction of E_p; 1e-6 is the default)");
+  if (pr.quasistatic())
+    for (const Leg& l : pr.legs)
+      check.require(l.kind != Leg::Kind::Hold, l.source + ".hold",
+                    "has no meaning in a quasi-static protocol (every state is at rest): leave the hold out");
 
   SnapshotSchedule& sn = p.snapshots;
   sn.every_phi = number(t, "snapshots.every_phi");

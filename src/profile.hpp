@@ -43,7 +43,18 @@ struct Protocol {
   std::int64_t repeat = 1;  // of the legs as given
   std::vector<Leg> legs;    // the production, expanded: at least one
   bool legs_given = false;  // as [[protocol.legs]] (else one leg, to phi_end at rate)
-  std::string driving;      // "strain" or "growth" (src/engine.hpp)
+  std::string driving;      // "strain", "growth" (src/engine.hpp) or "quasistatic" (src/quasistatic.hpp)
+  bool quasistatic() const { return driving == "quasistatic"; }
+};
+
+// Quasi-static legs (protocol.driving = "quasistatic", src/quasistatic.hpp).
+struct Quasistatic {
+  double step_phi = 0;             // the strain step in phi
+  double force_tolerance = 0;      // minimised when max |F_i| <= this k_n <d>
+  std::int64_t max_iterations = 0;  // FIRE iterations a minimisation may take
+  bool stop_unconverged = true;    // at the cap: stop the run (else go on, flagged)
+  std::int64_t refine = 0;         // halvings of a step with an event
+  double dissipation = 0;          // an event dissipates more than this E_p
 };
 
 struct Numerics {
@@ -80,6 +91,7 @@ struct Profile {
   Protocol protocol;
   Numerics numerics;
   EventCriteria events;
+  Quasistatic quasistatic;
   Output output;
   SnapshotSchedule snapshots;
   std::string source;    // where it came from (path or "<text>")

@@ -47,6 +47,9 @@ const ColumnSpec<Sample> kSeries[] = {
     JAMDEM_COLUMN(Sample, overlap_max, 1, false),
     JAMDEM_COLUMN(Sample, overlap_mean, 1, false),
     JAMDEM_COLUMN(Sample, leg, 1, true),
+    JAMDEM_COLUMN(Sample, minimisation_iterations, 1, true),
+    JAMDEM_COLUMN(Sample, minimisation_residual, 1, false),
+    JAMDEM_COLUMN(Sample, minimisation_converged, 1, true),
 };
 
 const ColumnSpec<Event> kEvents[] = {
@@ -67,6 +70,7 @@ const ColumnSpec<Event> kEvents[] = {
     JAMDEM_COLUMN(Event, snapshot_after, 1, true),
     JAMDEM_COLUMN(Event, truncated, 1, true),
     JAMDEM_COLUMN(Event, leg, 1, true),
+    JAMDEM_COLUMN(Event, energy_released, 1, false),
 };
 #undef JAMDEM_COLUMN
 

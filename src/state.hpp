@@ -3,6 +3,7 @@
 // rebuilt (cells, neighbour lists): what a checkpoint stores.
 #include <cmath>
 #include <cstdint>
+#include <vector>
 
 #include "kernels/particles.hpp"
 #include "src/event_record.hpp"
@@ -26,6 +27,31 @@ struct SeriesMemory {
   double previous_energy_ratio = 0;
 };
 
+// A FIRE minimisation in progress (src/minimiser.hpp); its velocities are
+// the particles' ds.
+struct FireMemory {
+  double tau = 0;    // FIRE's time step
+  double alpha = 0;  // its mixing
+  std::int64_t positive = 0;    // consecutive iterations with P = F.v > 0
+  std::int64_t iterations = 0;  // of this minimisation
+};
+
+// The quasi-static strain steps (src/quasistatic.hpp): the step now, and the
+// last accepted minimised state, which a step with an event is undone to
+// when it can still be halved.
+struct QuasistaticMemory {
+  double step_phi = 0;  // the strain step in phi (refined near events)
+  double trial_phi = 0;  // the volume fraction of the state being minimised
+  double target_phi = 0;  // where the leg goes (a pressure leg: its phi_limit)
+  double accepted_phi = 0;
+  bool homing = false;  // a step was undone since the last event: do not lengthen it
+  bool has_accepted = false;  // in this leg
+  std::int64_t accepted_step = 0;
+  double accepted_box = 0, accepted_pressure = 0, accepted_energy = 0, accepted_coordination = 0;
+  std::vector<double> accepted_s[3];      // reduced positions, id order
+  std::vector<double> accepted_image[3];  // periodic images crossed, id order
+};
+
 struct State {
   Particles particles;
   std::int64_t step = 0;  // steps since the start of preparation
@@ -43,6 +69,8 @@ struct State {
   SeriesMemory series;
   EventMemory events;
   SnapshotMemory snapshots;
+  FireMemory fire;
+  QuasistaticMemory quasistatic;
 
   // L(t) = L_phase exp(edot_v / 3 (t - t_phase)), evaluated from the step
   // count rather than multiplied up step by step, so it carries no

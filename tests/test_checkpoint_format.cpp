@@ -1,7 +1,7 @@
 // The checkpoint format's promise (README, "Long campaigns"): the version 5
 // checkpoint committed in tests/fixtures/checkpoint-v5/ (N = 20, written
 // when the version was made) reads back with its known values, as one leg,
-// and resumes bitwise under version 6; a checkpoint of a version this
+// and resumes bitwise under version 7; a checkpoint of a version this
 // jamdem does not read is refused with a message that names its version and
 // says what to do.
 #include <gtest/gtest.h>
@@ -131,7 +131,7 @@ TEST_F(CheckpointFormat, AnotherVersionIsRefusedWithItsVersionNamed) {
     FAIL() << "a format 4 checkpoint was read";
   } catch (const CheckpointError& e) {
     const std::string what = e.what();
-    for (const char* needle : {"checkpoint format version 4", "this jamdem reads versions 5 to 6",
+    for (const char* needle : {"checkpoint format version 4", "this jamdem reads versions 5 to 7",
                                "finish the run with the jamdem that wrote it", "jamdem run --overwrite"})
       EXPECT_NE(what.find(needle), std::string::npos) << needle << " not in: " << what;
   }

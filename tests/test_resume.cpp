@@ -112,7 +112,7 @@ class Resume : public ::testing::Test {
   State final_state(const std::string& out) {
     return read_checkpoint(list_checkpoints(dir / out).front(), read_file(dir / out / "profile.toml"));
   }
-  void expect_same_run(const std::string& a, const std::string& b) {
+  void expect_same_run(const std::string& a, const std::string& b, std::int64_t least_snapshots = 11) {
     const std::string between = "between " + a + " and " + b;
     expect_identical_datasets(read_datasets(dir / a / "series.h5"), read_datasets(dir / b / "series.h5"), between);
     expect_identical_datasets(read_datasets(dir / a / "series.h5", "events"),
@@ -122,7 +122,7 @@ class Resume : public ::testing::Test {
     for (; fs::exists(SnapshotWriter::file_of(dir / a, snapshots)); ++snapshots)
       expect_identical_datasets(read_datasets(SnapshotWriter::file_of(dir / a, snapshots), "/"),
                                 read_datasets(SnapshotWriter::file_of(dir / b, snapshots), "/"), between);
-    EXPECT_GT(snapshots, 10);
+    EXPECT_GE(snapshots, least_snapshots);
     EXPECT_FALSE(fs::exists(SnapshotWriter::file_of(dir / b, snapshots))) << between;
     EXPECT_EQ(read_file(dir / a / "snapshots.xdmf"), read_file(dir / b / "snapshots.xdmf"));
     const State sa = final_state(a), sb = final_state(b);
@@ -176,6 +176,26 @@ TEST_F(Resume, ACycleKilledWhileUnloadingResumesBitwise) {
   EXPECT_GT(killed.strain_rate, 0);
   ASSERT_EQ(resume("victim", 3), 0) << read_file(log);
   expect_same_run("reference", "victim");
+}
+
+// A quasi-static run killed in the middle of a FIRE minimisation, resumed
+// on another thread count, is the uninterrupted run bit for bit.
+TEST_F(Resume, AQuasistaticRunKilledMidMinimisationResumesBitwise) {
+  std::string aqs = kCampaign;
+  aqs.replace(aqs.find("phi_start = 0.62\nphi_end = 0.70\n"), 32,
+              "phi_start = 0.655\nphi_end = 0.659\ndriving = \"quasistatic\"\n");
+  std::ofstream(profile) << aqs << "[quasistatic]\ndphi = 1e-3\n";
+  ASSERT_EQ(run("reference", 1), 0) << read_file(log);
+  Process p = start({"run", profile.string(), "--out", (dir / "victim").string()}, 2, log);
+  wait_for(dir / "victim", "leg 1 of 1");
+  std::this_thread::sleep_for(std::chrono::milliseconds(700));
+  ASSERT_EQ(::kill(p.pid, SIGKILL), 0);
+  ASSERT_EQ(p.wait(), 128 + SIGKILL) << "the run ended before the kill: the compression is too short for this test";
+  const State killed = final_state("victim");
+  EXPECT_EQ(killed.phase, Phase::Compression);
+  EXPECT_GT(killed.fire.iterations, 0) << "the newest checkpoint is in the middle of a minimisation";
+  ASSERT_EQ(resume("victim", 3), 0) << read_file(log);
+  expect_same_run("reference", "victim", 0);
 }
 
 TEST_F(Resume, SigtermAndSigintCheckpointAndExitCleanly) {
