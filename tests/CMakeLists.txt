@@ -77,6 +77,11 @@ set_tests_properties(outputs.XdmfAndFigures PROPERTIES ${test_environment})
 add_test(NAME outputs.ParaViewReadsTheSnapshots
          COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_outputs.py $<TARGET_FILE:jamdem> ${CMAKE_SOURCE_DIR} --paraview)
 set_tests_properties(outputs.ParaViewReadsTheSnapshots PROPERTIES SKIP_RETURN_CODE 77 ${test_environment})
+# tools/event_stats.py on synthetic campaigns: Poisson, clustered and regular
+# events give the waiting-strain CV, triggering ratio and centre distances
+# each should (about 20 s; no binary needed).
+add_test(NAME outputs.EventStatsTellPoissonFromClusteredEvents
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_event_stats.py ${CMAKE_SOURCE_DIR})
 
 # A campaign through a real one-node SLURM cluster (started and stopped by the
 # test, as root; tests/slurm/): every array task is signalled before its
