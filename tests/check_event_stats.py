@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Check of tools/event_stats.py on synthetic campaigns whose answers are known.
 
-One campaign directory of series.h5 files written here, three groups (by the
+One campaign directory of series.h5 files written here, four groups (by the
 rate_label attribute) of eight seeds each, events after a known phi_J:
 
   - P: a Poisson process of events at uniform random centres: the waiting
@@ -16,7 +16,10 @@ rate_label attribute) of eight seeds each, events after a known phi_J:
     distances find it close;
   - R: regular events (constant waiting strain, a little jitter): CV well
     below 1, the exponential rejected, no next event within a quarter of the
-    mean wait.
+    mean wait;
+  - D: memoryless quiet strains between events that last as long: from
+    the start CV and triggering ratio below 1 (dead time), from the end
+    about 1.
 
 Each run also has an event before phi_J and a truncated one at its end
 (both left out), and one run a summary.toml whose phi_J is used instead of
@@ -62,15 +65,20 @@ def poisson(rng, rate):
     return np.sort(rng.uniform(PHI_JAM + 1e-3, PHI_TO, n))
 
 
+def uniform(rng, t, duration):
+    return t, np.full(len(t), duration), rng.random((len(t), 3))
+
+
 def process(kind, rng):
-    """Event start phis, fractional centres and radii of gyration over L."""
+    """Event start phis, durations and fractional centres."""
     if kind == "P":
-        t = poisson(rng, 2000)
-        return t, rng.random((len(t), 3)), np.full(len(t), 0.05)
+        return uniform(rng, poisson(rng, 2000), 2 * ROW_PHI)
     if kind == "R":
         t = np.arange(PHI_JAM + 1e-3, PHI_TO, 5e-4)
-        t += rng.uniform(-2e-5, 2e-5, len(t))
-        return t, rng.random((len(t), 3)), np.full(len(t), 0.05)
+        return uniform(rng, t + rng.uniform(-2e-5, 2e-5, len(t)), 2 * ROW_PHI)
+    if kind == "D":  # memoryless quiet strains between events that last as long
+        quiet = rng.exponential(5e-4, 200)
+        return uniform(rng, PHI_JAM + 1e-3 + np.cumsum(quiet + 5e-4) - 5e-4, 5e-4)
     parents = poisson(rng, 500)
     t, s = [], []
     for p in parents:
@@ -79,21 +87,21 @@ def process(kind, rng):
         t += list(p + np.concatenate([[0], np.cumsum(rng.exponential(2e-5, kids - 1))]))
         s += list(centre + rng.normal(0, 0.02, (kids, 3)))
     order = np.argsort(t)
-    return np.array(t)[order], (np.array(s)[order]) % 1.0, np.full(len(t), 0.05)
+    return np.array(t)[order], np.zeros(len(t)), (np.array(s)[order]) % 1.0
 
 
 def events_of(kind, rng, rows):
-    t, s, rg = process(kind, rng)
-    t = t[t < PHI_TO - 2e-4]
-    s, rg = s[:len(t)], rg[:len(t)]
+    t, duration, s = process(kind, rng)
+    inside = t + duration < PHI_TO - 2e-4
+    t, duration, s = t[inside], duration[inside], s[inside]
     # Outside the statistics: one event before jamming, one truncated at the end.
     t = np.concatenate([[0.62], t, [PHI_TO - 1e-4]])
+    end = np.minimum(t + np.concatenate([[0], duration, [0]]), PHI_TO)
     s = np.vstack([[[0.5, 0.5, 0.5]], s, [[0.5, 0.5, 0.5]]])
-    rg = np.concatenate([[0.05], rg, [0.05]])
+    rg = np.full(len(t), 0.05)
     n = len(t)
     truncated = np.zeros(n, np.int64)
     truncated[-1] = 1
-    end = np.minimum(t + 2 * ROW_PHI, PHI_TO)
     L_end = np.interp(end, rows["phi"], rows["box_length"])
     p_before = rng.uniform(1e-3, 2e-3, n)
     return {"start_step": step_at(t), "end_step": step_at(end), "phi_start": t, "phi_end": end,
@@ -129,7 +137,7 @@ def check(condition, message, failures):
 
 
 def check_groups(groups, failures):
-    P, C, R = (groups[k] for k in "PCR")
+    P, C, R, D = (groups[k] for k in "PCRD")
     for kind, g in groups.items():
         check(g["truncated_skipped"] == len(SEEDS), f"{kind}: one truncated event per run left out", failures)
     phi_J = expected_phi_J(series_rows())
@@ -166,6 +174,15 @@ def check_groups(groups, failures):
     check(trig[0.25]["value"] < 0.2, f"R: no next event within a quarter of the wait ({trig[0.25]['value']:.3f})",
           failures)
 
+    trig = {t["window_over_mean_wait"]: t for t in D["triggering"]}
+    quiet = {t["window_over_mean_wait"]: t for t in D["quiet_triggering"]}
+    check(D["waiting"]["cv"]["ci_high"] < 0.8 and abs(D["quiet_waiting"]["cv"]["value"] - 1) < 0.1,
+          f"D: events lasting as long as the quiet strain: CV {D['waiting']['cv']['value']:.3f} from the start, "
+          f"{D['quiet_waiting']['cv']['value']:.3f} ~ 1 from the end", failures)
+    check(trig[0.25]["value"] < 0.2 and 0.8 < quiet[0.25]["value"] < 1.2,
+          f"D: triggering ratio {trig[0.25]['value']:.3f} from the start, {quiet[0.25]['value']:.3f} ~ 1 from the end",
+          failures)
+
 
 def check_errors(source, tmp, failures):
     empty = tmp / "empty"
@@ -184,7 +201,7 @@ def main():
     with tempfile.TemporaryDirectory() as t:
         tmp = Path(t)
         campaign = tmp / "synthetic"
-        for kind in "PCR":
+        for kind in "PCRD":
             for seed in SEEDS:
                 write_run(campaign / "runs" / f"rate-{kind}_seed-{seed}", kind, seed, events=True)
         (campaign / "runs" / "rate-P_seed-1" / "summary.toml").write_text("[jamming]\nphi_J = 0.645\n")
@@ -194,14 +211,14 @@ def main():
             out = campaign / "event-stats"
             summary = tomllib.loads((out / "summary.toml").read_text())
             check_groups({g["group"]["rate_label"]: g for g in summary["group"]}, failures)
-            figures = [f"rate_label-{k}_particles-{N}-{f}.png" for k in "PCR"
+            figures = [f"rate_label-{k}_particles-{N}-{f}.png" for k in "PCRD"
                        for f in ("distributions", "waiting", "distances")]
             check(all((out / f).is_file() for f in figures) and (out / "summary.md").is_file(),
                   "summary.md and every figure written", failures)
         r = run_tool(source, campaign, "--group-by", "protocol.rate", "--no-figures", "--bootstrap", 10,
                      "--out", tmp / "by-rate")
         groups = tomllib.loads((tmp / "by-rate" / "summary.toml").read_text())["group"] if r.returncode == 0 else []
-        check(sorted(g["group"]["protocol.rate"] for g in groups) == list("CPR"),
+        check(sorted(g["group"]["protocol.rate"] for g in groups) == list("CDPR"),
               "--group-by protocol.rate: the profile's groups", failures)
         check_errors(source, tmp, failures)
     if failures:

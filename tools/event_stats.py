@@ -24,11 +24,14 @@ runs (seeds) with replacement:
    same run: mean, coefficient of variation (1 for a memoryless process)
    and the Kolmogorov-Smirnov distance to the exponential of the same mean,
    with a parametric-bootstrap p value (the mean is fitted: Lilliefors);
-3. triggering: of the events with at least dphi of run left after them, the
-   number whose next event starts within dphi, over the number a Poisson
-   process of each run's own rate (events per unit phi after phi_J) would
-   give; for dphi a few fractions of the mean waiting strain. And the
-   distance between the centres of consecutive events (minimum image, as a
+   and the same for the quiet strain, phi_end of one event to phi_start of
+   the next (no event can start during one: from the start, the event's
+   duration is a dead time that makes even a Poisson process look regular);
+3. triggering, from the start and from the end: of the events with at
+   least dphi of run left after them, the number whose next event starts
+   within dphi, over the number a Poisson process of each run's own rate
+   (its waiting strains' count over their sum) would give, for dphi a few
+   fractions of the mean waiting strain. And the distance between the centres of consecutive events (minimum image, as a
    fraction of the box), against all pairs of event centres of the same run,
    uniform random points, and the events' radii of gyration.
 
@@ -41,6 +44,7 @@ import math
 import re
 import sys
 import tomllib
+from functools import partial
 from pathlib import Path
 
 import h5py
@@ -198,8 +202,19 @@ def finite(x):
     return x[np.isfinite(x)]  # C* is NaN where every particle is a rattler
 
 
-def waiting_strains(run):
-    return np.diff(run["events"]["phi_start"])
+# Waiting strains are measured from an event's start (its last elastic row) or
+# from its end to the next start. An event lasts a while (K decays over a
+# strain that grows with the rate), and no other can start meanwhile: from
+# the start, that dead time thins out short waits even for a memoryless process.
+SINCE = ("start", "end")
+
+
+def origins(run, since):
+    return run["events"]["phi_start" if since == "start" else "phi_end"]
+
+
+def waiting_strains(run, since="start"):
+    return run["events"]["phi_start"][1:] - origins(run, since)[:-1]
 
 
 def coefficient_of_variation(x):
@@ -221,26 +236,35 @@ def ks_p_value(distance, n, draws, rng):
 
 
 def rate(run):
-    """Events per unit phi between phi_J and the run's last row (a Poisson rate's estimate)."""
+    """Events per unit phi between phi_J and the run's last row."""
     span = run["phi_end"] - run["phi_J"]
     return len(run["events"]["phi_start"]) / span if span > 0 else math.nan
 
 
-def triggering_counts(run, dphi):
-    """(observed, expected): events whose next one starts within dphi, and what a
-    Poisson process of the run's rate would give, over the events with dphi of run after them."""
-    t = run["events"]["phi_start"]
-    if len(t) == 0:
-        return 0.0, 0.0
-    gap = np.append(np.diff(t), np.inf)
+def rate_between(run, since):
+    """The run's Poisson rate from its own waiting strains, (n - 1) over their sum: not from
+    phi_J on, because the first event comes long after jamming (in the demo a third of the
+    span), which would make the rate low and every triggering ratio high."""
+    w = waiting_strains(run, since)
+    return len(w) / np.sum(w) if len(w) and np.sum(w) > 0 else math.nan
+
+
+def triggering_counts(run, dphi, since="start"):
+    """(observed, expected): events whose next one starts within dphi of their start (or end),
+    and what a Poisson process of the run's rate would give, over the events with dphi of
+    run after them."""
+    t = origins(run, since)
+    if len(t) < 2:
+        return 0.0, 0.0  # no waiting strain: no rate
+    gap = np.append(waiting_strains(run, since), np.inf)
     seen = (gap <= dphi) | (run["phi_end"] - t >= dphi)  # the rest: censored by the run's end
     observed = float(np.sum(gap[seen] <= dphi))
-    return observed, float(np.sum(seen)) * (1 - math.exp(-rate(run) * dphi))
+    return observed, float(np.sum(seen)) * (1 - math.exp(-rate_between(run, since) * dphi))
 
 
-def triggering_ratio(dphi):
+def triggering_ratio(dphi, since):
     def ratio(runs):
-        observed, expected = np.sum([triggering_counts(r, dphi) for r in runs], axis=0)
+        observed, expected = np.sum([triggering_counts(r, dphi, since) for r in runs], axis=0)
         return observed / expected if expected > 0 else math.nan
     return ratio
 
@@ -319,23 +343,24 @@ def by_decade(runs):
             for k in np.unique(decade[x > 0])]
 
 
-def waiting_stats(runs, args, rng):
-    w = pooled(runs, waiting_strains)
-    if len(w) < 2:
+def waiting_stats(runs, since, args, rng):
+    of = partial(waiting_strains, since=since)
+    w = pooled(runs, of)
+    if len(w) < 2 or np.mean(w) <= 0:
         return {"intervals": len(w)}
     ks = ks_exponential(w)
     return {"intervals": len(w), "mean": float(np.mean(w)),
-            "cv": with_ci(runs, lambda rs: coefficient_of_variation(pooled(rs, waiting_strains)), args, rng),
+            "cv": with_ci(runs, lambda rs: coefficient_of_variation(pooled(rs, of)), args, rng),
             "ks_distance": ks, "ks_p_value": ks_p_value(ks, len(w), min(args.bootstrap, 1000), rng)}
 
 
-def triggering_stats(runs, mean_wait, args, rng):
+def triggering_stats(runs, mean_wait, since, args, rng):
     rows = []
     for fraction in WINDOWS:
         dphi = fraction * mean_wait
-        observed, expected = np.sum([triggering_counts(r, dphi) for r in runs], axis=0)
+        observed, expected = np.sum([triggering_counts(r, dphi, since) for r in runs], axis=0)
         rows.append({"window_over_mean_wait": fraction, "dphi": dphi, "observed": int(observed),
-                     "expected": float(expected)} | with_ci(runs, triggering_ratio(dphi), args, rng))
+                     "expected": float(expected)} | with_ci(runs, triggering_ratio(dphi, since), args, rng))
     return rows
 
 
@@ -368,9 +393,11 @@ def group_stats(key, runs, args, rng):
         return out
     out["sizes"] = size_stats(runs, args, rng)
     out["by_decade"] = by_decade(runs)
-    out["waiting"] = waiting_stats(runs, args, rng)
-    if "mean" in out["waiting"]:
-        out["triggering"] = triggering_stats(runs, out["waiting"]["mean"], args, rng)
+    # "waiting"/"triggering" from each event's start, "quiet_"... from its end.
+    for since, prefix in zip(SINCE, ("", "quiet_")):
+        waiting = out[prefix + "waiting"] = waiting_stats(runs, since, args, rng)
+        if "mean" in waiting:
+            out[prefix + "triggering"] = triggering_stats(runs, waiting["mean"], since, args, rng)
     out["distance"] = distance_stats(runs, args, rng)
     return out
 
@@ -417,6 +444,38 @@ def ci_text(s, spec=".3g"):
     return f"{s['value']:{spec}} [{s['ci_low']:{spec}}, {s['ci_high']:{spec}}]"
 
 
+def size_table(g):
+    out = ["| size | mean [95% CI over seeds] | median |", "|---|---|---|"]
+    return out + [f"| {k} | {ci_text(s)} | {s['median']:.3g} |" for k, s in g["sizes"].items()]
+
+
+def waiting_table(g):
+    w, q = g["waiting"], g["quiet_waiting"]
+    if "cv" not in w or "cv" not in q:
+        return [f"{w['intervals']} waiting strains: too few for statistics"]
+
+    def row(name, f):
+        return f"| {name} | {f(w)} | {f(q)} |"
+    out = ["| waiting strain | start to next start | end to next start (quiet) |", "|---|---|---|",
+           row("intervals", lambda x: x["intervals"]), row("mean", lambda x: f"{x['mean']:.4g}"),
+           row("CV [95% CI] (exponential: 1)", lambda x: ci_text(x["cv"])),
+           row("KS distance to exponential (p)", lambda x: f"{x['ks_distance']:.3g} ({x['ks_p_value']:.3g})")]
+    out += ["", "| dphi / mean wait | next within dphi of the start | Poisson expects | ratio [95% CI] "
+            "| ratio from the end [95% CI] |", "|---|---|---|---|---|"]
+    return out + [f"| {t['window_over_mean_wait']} | {t['observed']} | {t['expected']:.1f} | {ci_text(t)} | "
+                  f"{ci_text(e)} |" for t, e in zip(g["triggering"], g["quiet_triggering"])]
+
+
+def distance_table(d):
+    return ["| centre distance / L | value |", "|---|---|",
+            f"| consecutive events (mean) | {d['mean_consecutive_over_L']:.3f} |",
+            f"| random pairs of the same run | {d['mean_random_pair_over_L']:.3f} |",
+            f"| uniform random points | {d['mean_uniform_over_L']:.3f} |",
+            f"| consecutive / random pairs [95% CI] | {ci_text(d['consecutive_over_random'])} |",
+            f"| closer than Rg_i + Rg_j: consecutive, random pairs | "
+            f"{d['consecutive_within_rg_sum']:.2f}, {d['random_pair_within_rg_sum']:.2f} |"]
+
+
 def markdown(groups, notes):
     out = ["# Event statistics", "", notes, ""]
     for g in groups:
@@ -427,27 +486,9 @@ def markdown(groups, notes):
                 + ", ".join(f"{x:.4g}" for x in g["events_per_unit_phi"]), ""]
         if g["events"] == 0:
             continue
-        out += ["| size | mean [95% CI over seeds] | median |", "|---|---|---|"]
-        out += [f"| {k} | {ci_text(s)} | {s['median']:.3g} |" for k, s in g["sizes"].items()]
-        w = g["waiting"]
-        if "cv" in w:
-            out += ["", "| waiting strain | value |", "|---|---|", f"| intervals | {w['intervals']} |",
-                    f"| mean | {w['mean']:.4g} |", f"| CV (exponential: 1) | {ci_text(w['cv'])} |",
-                    f"| KS distance to exponential | {w['ks_distance']:.3g} (p = {w['ks_p_value']:.3g}) |"]
-            out += ["", "| dphi / mean wait | dphi | next within dphi | Poisson expects | ratio [95% CI] |",
-                    "|---|---|---|---|---|"]
-            out += [f"| {t['window_over_mean_wait']} | {t['dphi']:.3g} | {t['observed']} | {t['expected']:.1f} | "
-                    f"{ci_text(t)} |" for t in g["triggering"]]
-        d = g["distance"]
-        if d["pairs"]:
-            out += ["", "| centre distance / L | value |", "|---|---|",
-                    f"| consecutive events (mean) | {d['mean_consecutive_over_L']:.3f} |",
-                    f"| random pairs of the same run | {d['mean_random_pair_over_L']:.3f} |",
-                    f"| uniform random points | {d['mean_uniform_over_L']:.3f} |",
-                    f"| consecutive / random pairs | {ci_text(d['consecutive_over_random'])} |",
-                    f"| closer than Rg_i + Rg_j: consecutive, random pairs | "
-                    f"{d['consecutive_within_rg_sum']:.2f}, {d['random_pair_within_rg_sum']:.2f} |"]
-        out.append("")
+        out += size_table(g) + [""] + waiting_table(g) + [""]
+        if g["distance"]["pairs"]:
+            out += distance_table(g["distance"]) + [""]
     return "\n".join(out)
 
 
@@ -475,22 +516,28 @@ def draw_distributions(plt, runs, path):
 
 
 def draw_waiting(plt, runs, stats, path):
-    w = np.sort(pooled(runs, waiting_strains))
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.5))
-    a.step(w, 1 - np.arange(len(w)) / len(w), where="post", label="events")
-    a.plot(w, np.exp(-w / np.mean(w)), "k--", label="exponential, same mean")
+    for since, colour in zip(SINCE, ("C0", "C1")):
+        w = np.sort(pooled(runs, partial(waiting_strains, since=since)))
+        if len(w) == 0 or np.mean(w) <= 0:
+            continue
+        a.step(w, 1 - np.arange(len(w)) / len(w), where="post", color=colour, label=f"from each event's {since}")
+        x = np.linspace(0, w[-1], 100)
+        a.plot(x, np.exp(-x / np.mean(w)), "--", color=colour, label="exponential, same mean")
     a.set_yscale("log")
-    a.set_xlabel("waiting strain (phi)")
+    a.set_xlabel("waiting strain to the next start (phi)")
     a.set_ylabel("fraction longer (CCDF)")
     a.legend()
-    t = stats["triggering"]
-    x = [r["window_over_mean_wait"] for r in t]
-    b.errorbar(x, [r["value"] for r in t], capsize=3, marker="o",
-               yerr=[[r["value"] - r["ci_low"] for r in t], [r["ci_high"] - r["value"] for r in t]])
+    for key, label in (("triggering", "from the start"), ("quiet_triggering", "from the end")):
+        t = stats.get(key, [])
+        b.errorbar([r["window_over_mean_wait"] for r in t], [r["value"] for r in t], capsize=3, marker="o",
+                   yerr=[[r["value"] - r["ci_low"] for r in t], [r["ci_high"] - r["value"] for r in t]],
+                   label=label)
     b.axhline(1, color="k", ls="--", lw=1)
     b.set_xscale("log")
     b.set_xlabel("window dphi / mean waiting strain")
     b.set_ylabel("next event within dphi: observed / Poisson")
+    b.legend()
     fig.tight_layout()
     fig.savefig(path, dpi=120)
     plt.close(fig)
