@@ -52,6 +52,7 @@ import numpy as np
 
 WINDOWS = (0.1, 0.25, 0.5, 1.0)  # triggering windows, in units of the group's mean waiting strain
 DEFAULT_GROUP = ("rate_label", "particles")
+SERIES_FIELDS = ("step", "phi", "box_length", "energy_ratio", "leg")
 EVENT_FIELDS = ("start_step", "end_step", "phi_start", "phi_end", "pressure_before", "pressure_after",
                 "coordination_before", "coordination_after", "participants", "participant_fraction",
                 "radius_of_gyration", "center", "truncated", "leg")
@@ -84,9 +85,10 @@ def summary_phi_J(run_dir):
     return value if isinstance(value, float) and math.isfinite(value) else None
 
 
-def read_table(group):
-    """A table's columns, cut to the shortest (a writer appends them one at a time)."""
-    columns = {name: group[name][:] for name in group}
+def read_table(group, names):
+    """The table's columns of these names (those it has), cut to the shortest: a writer
+    appends them one at a time."""
+    columns = {name: group[name][:] for name in names if name in group}
     rows = min((len(c) for c in columns.values()), default=0)
     return {name: c[:rows] for name, c in columns.items()}, rows
 
@@ -99,8 +101,8 @@ def load_run(run_dir, keep_truncated):
     """One run's first-leg series, phi_J and the events that count, or None without rows."""
     with h5py.File(run_dir / "series.h5", "r", swmr=True) as f:
         attrs = {k: attribute(v) for k, v in f.attrs.items()}
-        series, rows = read_table(f["series"])
-        events, n_events = read_table(f["events"])
+        series, rows = read_table(f["series"], SERIES_FIELDS)
+        events, n_events = read_table(f["events"], EVENT_FIELDS)
     for name in EVENT_FIELDS:  # a column older files lack reads as zeros, as the writer adds it
         events.setdefault(name, np.zeros((n_events, 3) if name == "center" else n_events))
     if rows == 0:
