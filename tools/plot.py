@@ -109,7 +109,8 @@ def load_run(run_dir):
                    d=float(attrs["mean_diameter"]),
                    K0=float(attrs.get("K0", K0_DEFAULT)))
         name = Path(run_dir).resolve().name
-        rate = text_attr(attrs, "rate_label")
+        # a quasi-static run has no rate: it is the rate -> 0 limit
+        rate = "AQS" if text_attr(attrs, "driving") == "quasistatic" else text_attr(attrs, "rate_label")
         run["label"] = " ".join(filter(None, [name, rate, f"N={int(attrs['particles'])}"]))
     return run
 
