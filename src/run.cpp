@@ -239,8 +239,19 @@ RunResult resume_run(const fs::path& out, const RunOptions& options) {
                    static_cast<long long>(st.series.rows)));
   RunResult r;
   {
-    SeriesWriter series(series_path, st.series.rows, st.events.events);
-    Driver driver(profile, run, st, series, options);
+    // A kill in the middle of a flush can leave a series that opens and
+    // counts its rows but cannot be cut back (met in a loaded clean-clone CI
+    // run): that too is a damaged series, and its copy serves.
+    std::optional<SeriesWriter> series;
+    try {
+      series.emplace(series_path, st.series.rows, st.events.events);
+    } catch (const h5::Error& e) {
+      if (!restore_series_copy(out)) throw;
+      run.log(std::string("resume: series.h5 is damaged (") + e.what() +
+              "); restored the copy taken at the last checkpoint");
+      series.emplace(series_path, st.series.rows, st.events.events);
+    }
+    Driver driver(profile, run, st, *series, options);
     r = driver.run();
   }
   return summarize(run, r);
