@@ -71,6 +71,7 @@ auto memory_arrays(S& st) {
     const char* name;
     Vector* values;
     std::int64_t since;
+    std::size_t per_particle = 1;  // its length is at most this many times N
   };
   auto& reference = st.events.reference;
   auto& snapshot = st.snapshots.reference;
@@ -83,7 +84,9 @@ auto memory_arrays(S& st) {
       {"snapshot_reference_z", &snapshot[2], 5},         {"quasistatic_accepted_sx", &q.accepted_s[0], 7},
       {"quasistatic_accepted_sy", &q.accepted_s[1], 7},  {"quasistatic_accepted_sz", &q.accepted_s[2], 7},
       {"quasistatic_accepted_imx", &q.accepted_image[0], 7}, {"quasistatic_accepted_imy", &q.accepted_image[1], 7},
-      {"quasistatic_accepted_imz", &q.accepted_image[2], 7}};
+      {"quasistatic_accepted_imz", &q.accepted_image[2], 7},
+      // N C / 2 contacts, and the mean coordination C stays far below 128
+      {"quasistatic_accepted_contacts", &q.accepted_contacts, 7, 64}};
 }
 
 Columns columns_of(const State& st) {
@@ -349,7 +352,8 @@ State read_checkpoint(const fs::path& file_path, const std::string& profile) {
     });
     const auto rng = read_dataset<std::uint64_t>(file, "rng", H5T_NATIVE_UINT64, 4);
     for (const auto& a : memory_arrays(st))
-      if (a.since <= version) *a.values = read_dataset<double>(file, a.name, H5T_NATIVE_DOUBLE, n, true);
+      if (a.since <= version)
+        *a.values = read_dataset<double>(file, a.name, H5T_NATIVE_DOUBLE, a.per_particle * n, true);
     st.rng.set_state({rng[0], rng[1], rng[2], rng[3]});
     for_each_scalar(st, [&](const char* k, auto& v, std::int64_t since) {
       using T = std::remove_reference_t<decltype(v)>;

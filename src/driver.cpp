@@ -380,6 +380,7 @@ class Driver::Impl {
     // whose non-rattlers are at least isostatic (C* >= 6).
     const bool event = m.has_accepted && m.accepted_coordination >= kIsostatic &&
                        is_quasistatic_event(dissipated, m.accepted_energy, row.potential_energy, q.dissipation);
+    std::vector<double> contacts = contact_pairs(st_.particles, minimiser_->neighbours(), minimiser_->contacts());
     if (m.has_accepted && judge_step(m, event, q) == StepVerdict::Undo) {
       st_.series = before;  // the row is not written
       restore_accepted(m, st_.particles);
@@ -403,12 +404,13 @@ class Driver::Impl {
                                           row.phi, static_cast<long long>(q.max_iterations), o.residual));
         }
       }
-      if (event) catalogue_quasistatic_event(row, dissipated);
+      if (event) catalogue_quasistatic_event(row, dissipated, contact_changes(m.accepted_contacts, contacts));
     } catch (const h5::Error& e) {
       throw output_error(e);
     }
     m.accepted_phi = m.trial_phi;
     remember_accepted(m, st_.particles, st_.step, L, row.pressure, row.potential_energy, row.coordination_nonrattler);
+    m.accepted_contacts = std::move(contacts);
     const bool reached = m.accepted_phi == m.target_phi;
     if (reached || pressure_reached()) {
       if (!reached)
@@ -421,7 +423,7 @@ class Driver::Impl {
   }
 
   // An event between the last accepted state and this one (row).
-  void catalogue_quasistatic_event(const Sample& row, double dissipated) {
+  void catalogue_quasistatic_event(const Sample& row, double dissipated, std::pair<std::int64_t, std::int64_t> changed) {
     const QuasistaticMemory& m = st_.quasistatic;
     Event e;
     e.start_step = m.accepted_step;
@@ -434,6 +436,8 @@ class Driver::Impl {
     e.coordination_before = m.accepted_coordination;
     e.coordination_after = row.coordination_nonrattler;
     e.energy_released = dissipated;
+    e.contacts_broken = changed.first;
+    e.contacts_made = changed.second;
     e.leg = st_.leg;
     std::vector<double> before[3];
     accepted_positions(m, before);
@@ -442,10 +446,12 @@ class Driver::Impl {
                          profile_.events.displacement * profile_.scene.mean_diameter, e);
     series_.append(e);
     ++st_.events.events;
-    run_.log(format("event %lld: phi %.6f -> %.6f, p %.4g -> %.4g, released %.3g (%.2g of E_p), %lld particles (%.1f%%)",
+    run_.log(format("event %lld: phi %.6f -> %.6f, p %.4g -> %.4g, released %.3g (%.2g of E_p), %lld particles "
+                    "(%.1f%%), %lld contacts broken, %lld made",
                     static_cast<long long>(st_.events.events), e.phi_start, e.phi_end, e.pressure_before,
                     e.pressure_after, dissipated, dissipated / m.accepted_energy,
-                    static_cast<long long>(e.participants), 100 * e.participant_fraction));
+                    static_cast<long long>(e.participants), 100 * e.participant_fraction,
+                    static_cast<long long>(e.contacts_broken), static_cast<long long>(e.contacts_made)));
   }
 
   // The share of the quasi-static legs' travel in phi done.

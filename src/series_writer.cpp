@@ -71,6 +71,8 @@ const ColumnSpec<Event> kEvents[] = {
     JAMDEM_COLUMN(Event, truncated, 1, true),
     JAMDEM_COLUMN(Event, leg, 1, true),
     JAMDEM_COLUMN(Event, energy_released, 1, false),
+    JAMDEM_COLUMN(Event, contacts_broken, 1, true),
+    JAMDEM_COLUMN(Event, contacts_made, 1, true),
 };
 #undef JAMDEM_COLUMN
 

@@ -50,6 +50,7 @@ struct QuasistaticMemory {
   double accepted_box = 0, accepted_pressure = 0, accepted_energy = 0, accepted_coordination = 0;
   std::vector<double> accepted_s[3];      // reduced positions, id order
   std::vector<double> accepted_image[3];  // periodic images crossed, id order
+  std::vector<double> accepted_contacts;  // its contacts (src/quasistatic.hpp: contact_pairs)
 };
 
 struct State {

@@ -8,7 +8,9 @@
 #include <omp.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
+#include <functional>
 #include <cstdio>
 #include <cstring>
 #include <random>
@@ -83,6 +85,10 @@ TEST(Minimiser, BringsAPerturbedCompressedFccLatticeToItsAnalyticEquilibrium) {
   const double n = 256, k = p.scene.material.stiffness;
   // Twelve contacts a particle, each shared: 6 N contacts of overlap 0.01.
   EXPECT_EQ(t.contacts, 6 * 256);
+  const std::vector<double> pairs = contact_pairs(st.particles, m.neighbours(), m.contacts());
+  EXPECT_EQ(pairs.size(), 6u * 256);
+  EXPECT_TRUE(std::adjacent_find(pairs.begin(), pairs.end(), std::greater_equal<>()) == pairs.end())
+      << "each contact once, ascending";
   EXPECT_NEAR(t.energy, 6 * n * 0.5 * k * overlap * overlap, 1e-9 * t.energy);
   EXPECT_GT(before.energy, 1.5 * t.energy) << "the jitter must have raised the energy for this to test anything";
   // Virial: each contact contributes f r = k overlap (d - overlap).
@@ -200,6 +206,14 @@ TEST(Quasistatic, StepsAreHalvedAroundAnEventAndGrowBackAfterIt) {
   EXPECT_EQ(next_trial_phi(0.65, 0.62, 1e-3), 0.649) << "unloading steps down";
 }
 
+TEST(Quasistatic, ContactsBrokenAndMadeAreTheSetDifferences) {
+  const auto pair = [](double a, double b) { return std::ldexp(a, 32) + b; };
+  const std::vector<double> before = {pair(0, 1), pair(0, 2), pair(3, 4)};
+  const std::vector<double> after = {pair(0, 2), pair(1, 3), pair(3, 4), pair(4, 5)};
+  EXPECT_EQ(contact_changes(before, after), std::make_pair(std::int64_t{1}, std::int64_t{2}));
+  EXPECT_EQ(contact_changes(after, after), std::make_pair(std::int64_t{0}, std::int64_t{0}));
+}
+
 TEST(Quasistatic, AnElasticStepDissipatesNothingAndALossIsAnEvent) {
   // p linear in V (an elastic branch): the trapezoid of -p dV is the exact
   // gain in E_p.
@@ -290,11 +304,18 @@ TEST_F(QuasistaticRun, EventsLoseEnergyAreResolvedToTheSmallestStepAndNeverPrece
   const auto released = doubles(events.at("energy_released")), start = doubles(events.at("phi_start")),
              end = doubles(events.at("phi_end")), c_before = doubles(events.at("coordination_before"));
   ASSERT_GE(released.size(), 3u) << "a 300-particle packing compressed by 0.04 rearranges";
+  const auto broken = integers(events.at("contacts_broken")), made = integers(events.at("contacts_made")),
+             participants = integers(events.at("participants"));
+  bool some_moved = false;
   for (std::size_t e = 0; e < released.size(); ++e) {
     EXPECT_GT(released[e], 0);
+    // a rearrangement changes the contact network: at least one contact broken or made
+    EXPECT_GT(broken[e] + made[e], 0) << "event " << e;
+    some_moved = some_moved || participants[e] > 0;
     EXPECT_LE(end[e] - start[e], 1e-3 / 8 * 1.001) << "event " << e << " resolved to dphi / 2^3";
     EXPECT_GE(c_before[e], 6.0);
   }
+  EXPECT_TRUE(some_moved) << "some event moves a particle by events.displacement";
   // Between consecutive rows without an event, the work -p dV went into E_p.
   const auto p = doubles(series.at("pressure")), E = doubles(series.at("potential_energy")),
              L = doubles(series.at("box_length")), B = doubles(series.at("bulk_modulus"));
