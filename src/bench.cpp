@@ -55,6 +55,20 @@ State cached_state(const Profile& profile, const fs::path& state_file, bool is_c
   return prepared;
 }
 
+// The last repetition's passes, in ms per 1000 steps, a thread a row.
+void print_phases(const RunResult& r, std::int64_t steps) {
+  const double per = 1e6 / static_cast<double>(steps);  // s -> ms per 1000 steps
+  std::printf("phases of the last repetition, ms per 1000 steps:\n");
+  std::printf("  thread  neighbours    forces  integration   waiting     total\n");
+  for (std::size_t t = 0; t < r.passes.size(); ++t) {
+    const PassSeconds& p = r.passes[t];
+    std::printf("  %6zu  %10.2f  %8.2f  %11.2f  %8.2f  %8.2f\n", t, p.neighbours * per, p.forces * per,
+                p.integration * per, p.waiting * per, p.total() * per);
+  }
+  std::printf("  driver: output (rows, events, snapshots, flushes) %.2f, checkpoints %.2f; the run's wall %.2f\n",
+              r.output_seconds * per, r.checkpoint_seconds * per, r.wall_seconds * per);
+}
+
 }  // namespace
 
 State prepared_state(const Profile& profile, double phi_target, const fs::path& state) {
@@ -90,6 +104,9 @@ double run_bench(const Profile& profile, const BenchOptions& o) {
   if (profile.protocol.legs_given)
     throw ProfileError(profile.source + ": jamdem bench times one compression at protocol.rate; give it a profile "
                        "without [[protocol.legs]] (the cycle's scene with phi_end and rate)");
+  if (profile.protocol.quasistatic())
+    throw ProfileError(profile.source + ": jamdem bench times the dynamics; a quasi-static run's cost is in its series "
+                       "(minimisation_iterations) and bench/aqs-vs-rates compares it with the rates'");
   const State prepared = o.campaign ? campaign_state(profile, o.phi, o.campaign_warmup, o.state)
                                     : prepared_state(profile, o.phi, o.state);
   const double phi = solid_volume(prepared.particles) / std::pow(prepared.box_length(profile.dt()), 3);
@@ -98,7 +115,9 @@ double run_bench(const Profile& profile, const BenchOptions& o) {
   RunResult res;
   for (int r = 0; r < o.repeat; ++r) {
     const fs::path run = cache / ("timed-" + std::to_string(::getpid()));
-    res = time_compression(profile, prepared, run, o.steps);
+    RunOptions options;
+    options.time_passes = o.phases;
+    res = time_compression(profile, prepared, run, o.steps, options);
     if (!o.keep.empty() && r == o.repeat - 1) {
       fs::remove_all(o.keep);
       fs::rename(run, o.keep);
@@ -126,6 +145,7 @@ double run_bench(const Profile& profile, const BenchOptions& o) {
   std::printf("ns per particle-step per core: %.2f\n", 1e9 * threads / median);
   std::printf("projected XXXS campaign (phi 0.60 -> 0.70, %.3g steps) at this N: %.1f h\n", xxxs_steps,
               xxxs_steps * N / median / 3600);
+  if (o.phases) print_phases(res, o.steps);
   return median;
 }
 

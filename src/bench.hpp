@@ -8,6 +8,11 @@
 // velocities are carried over (ds scales with dt), so one prepared state
 // serves a whole speed-accuracy scan.
 //
+// With --phases every pass of every step is timed on every thread (the
+// neighbour builds, the force pass, the integration with its publishing, the
+// barrier waits) and the driver's output and checkpoints beside them, and
+// the last repetition's are printed per 1000 steps.
+//
 // With --campaign the prepared state is first compressed `campaign_warmup`
 // steps further at the profile's own rate (cached too), so that the timed
 // stretch meets what a slow campaign meets in the jammed regime: rattlers
@@ -28,6 +33,7 @@ struct BenchOptions {
   std::filesystem::path keep;   // keep the last repetition's run directory here
   bool campaign = false;        // time the campaign's own start instead (see above)
   std::int64_t campaign_warmup = 100000;
+  bool phases = false;  // print the time of each pass, a thread each (Engine::time_passes)
 };
 
 // The profile's scene prepared to `phi` (cached, or in `state` if given),

@@ -41,6 +41,8 @@ class Driver::Impl {
         adapt_threads_(options.adapt_threads), tuner_(omp_get_max_threads()) {
     total_steps_ = protocol_steps(profile);
     if (profile.protocol.quasistatic()) minimiser_ = std::make_unique<Minimiser>(profile, st);
+    time_passes_ = options.time_passes;
+    engine_.time_passes(time_passes_);
   }
 
   void enter(Phase phase) { enter(phases_[static_cast<std::size_t>(phase)]); }
@@ -116,6 +118,11 @@ class Driver::Impl {
     r.steps = st_.step - first_step;
     r.rows = series_.rows();
     r.rebuilds = engine_.neighbours().builds;
+    if (time_passes_) {
+      r.passes = engine_.pass_seconds();
+      r.output_seconds = output_seconds_;
+      r.checkpoint_seconds = checkpoint_seconds_;
+    }
     r.list_entries_per_particle =
         static_cast<double>(engine_.neighbours().entries()) / static_cast<double>(st_.particles.size());
     r.wall_seconds = seconds_since(start);
@@ -269,6 +276,7 @@ class Driver::Impl {
     engine_.run(block_steps, check);
     if (check) engine_.check_overlaps(0.5);
     if (adapt_threads_) adapt_threads(block_steps, seconds_since(block_start));
+    const auto output_start = Clock::now();
     try {
       if (measure) {
         last_ = observe(profile_, engine_, st_.series);
@@ -303,6 +311,7 @@ class Driver::Impl {
     } catch (const h5::Error& e) {
       throw output_error(e);
     }
+    output_seconds_ += seconds_since(output_start);
   }
 
   h5::Error output_error(const h5::Error& e) const {
@@ -316,8 +325,10 @@ class Driver::Impl {
     const Output& o = profile_.output;
     try {
       if (seconds_since(last_flush_) >= o.flush_every_s) {
+        const auto start = Clock::now();
         series_.flush();
         last_flush_ = Clock::now();
+        output_seconds_ += seconds_since(start);
       }
     } catch (const h5::Error& e) {
       throw output_error(e);
@@ -538,6 +549,8 @@ class Driver::Impl {
   std::int64_t steps_at_progress_ = 0, last_checkpoint_step_ = -1;
   std::int64_t checkpoints_ = 0;     // written by this process
   double checkpoint_seconds_ = 0;    // and the wall time they took (series flush and copy included)
+  double output_seconds_ = 0;        // rows, events, snapshots and flushes
+  bool time_passes_ = false;         // RunOptions::time_passes
 };
 
 Driver::Driver(const Profile& profile, RunDirectory& run, State& st, SeriesWriter& series, const RunOptions& options)

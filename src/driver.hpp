@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <memory>
 
+#include "src/engine.hpp"
 #include "src/phase_plan.hpp"
 #include "src/profile.hpp"
 #include "src/state.hpp"
@@ -26,12 +27,17 @@ struct RunResult {
   int stopped_by = 0;  // the signal that stopped it, or 0 when it finished
   std::int64_t rebuilds = 0;  // neighbour-list builds in this invocation
   double list_entries_per_particle = 0;  // at the end (full lists: both ways)
+  // With RunOptions::time_passes: the engine's passes, a thread each, and
+  // the driver's own output (rows, events, snapshots, flushes) and checkpoints.
+  std::vector<PassSeconds> passes;
+  double output_seconds = 0, checkpoint_seconds = 0;
 };
 
 // Let the thread count follow a shared machine (src/thread_tuner.hpp): for
 // runs whose user did not fix --threads.
 struct RunOptions {
   bool adapt_threads = false;
+  bool time_passes = false;  // time every pass of every step (jamdem bench --phases)
 };
 
 class Driver {

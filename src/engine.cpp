@@ -66,6 +66,12 @@ double Engine::largest_moved2(int team, int parity) const {
   return moved2;
 }
 
+std::vector<PassSeconds> Engine::pass_seconds() const {
+  std::vector<PassSeconds> out;
+  for (const ThreadTally& t : tallies_) out.push_back(t.passes);
+  return out;
+}
+
 double Engine::inv_mass_scale_at(std::int64_t step) const {
   if (!growth_ || state_.phase != Phase::Compression) return 1.0;
   const double r = state_.box_length_at(step, dt_) / state_.legs_start_box;
@@ -89,6 +95,15 @@ void Engine::run(std::int64_t count, bool measure_last) {
     const int team = omp_get_num_threads();
     ThreadTally& mine = tallies_[static_cast<std::size_t>(omp_get_thread_num())];
     double moved2 = moved2_;
+    const bool timed = time_passes_;
+    double clock = timed ? omp_get_wtime() : 0;
+    // With time_passes: the seconds since the last mark, added to `pass`.
+    const auto mark = [&](double PassSeconds::*pass) {
+      if (!timed) return;
+      const double now = omp_get_wtime();
+      mine.passes.*pass += now - clock;
+      clock = now;
+    };
     for (std::int64_t k = 0; k < count; ++k) {
       // This step's parity: the published records and the displacements it
       // reads; the integration writes the other (kernels/packed_particles.hpp).
@@ -118,18 +133,23 @@ void Engine::run(std::int64_t count, bool measure_last) {
         }
         moved2 = 0;
       }
+      mark(&PassSeconds::neighbours);
       const bool measure = measure_last && k == count - 1;
       const double start = omp_get_wtime();
       compute_contact_forces(packed_, state_.particles, list_, threads_, buffer, law_, L, dt_,
                              measure ? &contacts_ : nullptr);
+      mark(&PassSeconds::forces);
       if (measure) step_barrier_.wait(team);  // the measurement read the other shares' particles
+      mark(&PassSeconds::waiting);
       // The force pass read only records the other threads published for
       // this step: a thread may move its own particles at once.
       mine.moved2[next] = integrate(state_.particles, list_, threads_, packed_, next, L, dt_, background_viscosity_,
                                     measure ? &velocity_ : nullptr, inv_mass_scale_at(state_.step + k));
       // this thread's compute time, the measuring step's wait included: the measure of its speed
       mine.busy += omp_get_wtime() - start;
+      mark(&PassSeconds::integration);
       step_barrier_.wait(team);
+      mark(&PassSeconds::waiting);
     }
 #pragma omp master
     if (failure == Failure::None) {

@@ -46,6 +46,15 @@ struct BlowUp : std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Wall seconds one thread spent in each pass of its steps (Engine::time_passes).
+struct PassSeconds {
+  double neighbours = 0;   // rebuild checks; at a rebuild the Morton sort, lists, shares and records, its barriers included
+  double forces = 0;       // the force pass: record refresh, forces (and at output steps the measurements)
+  double integration = 0;  // the Verlet step and the exports' publishing
+  double waiting = 0;      // at the step's barrier (and an output step's second one)
+  double total() const { return neighbours + forces + integration + waiting; }
+};
+
 class Engine {
  public:
   Engine(const Profile& profile, State& state);
@@ -73,6 +82,10 @@ class Engine {
   const ContactMeasurements& contacts() const { return contacts_; }
   const Velocities& velocities() const { return velocity_; }  // v(t) of the last measured step
   const ContactLaw& law() const { return law_; }
+  // Time each pass of every step on every thread from now on (a few clock
+  // reads a step; no bit changes); pass_seconds() holds the sums, a thread each.
+  void time_passes(bool on) { time_passes_ = on; }
+  std::vector<PassSeconds> pass_seconds() const;
 
  private:
   State& state_;
@@ -96,7 +109,9 @@ class Engine {
   struct alignas(64) ThreadTally {
     double moved2[2] = {0, 0};  // its largest squared displacement since the build, by step parity
     double busy = 0;            // its compute seconds since the last list build (its speed)
+    PassSeconds passes;         // with time_passes
   };
+  bool time_passes_ = false;
   std::vector<ThreadTally> tallies_;
   double largest_moved2(int team, int parity) const;
 };

@@ -74,6 +74,9 @@ int main(int argc, char** argv) {
       ->check(CLI::NonNegativeNumber);
   std::string keep;
   bench->add_option("--keep", keep, "keep the last repetition's run directory (series.h5) here");
+  bench->add_flag("--phases", bench_options.phases,
+                  "time every pass of every step on every thread and print them (neighbours, forces, integration, "
+                  "waiting; output and checkpoints)");
 
   std::vector<std::string> runs;
   CLI::App* analyze = app.add_subcommand("analyze", "jamming, state line, K baseline and events of runs");

@@ -178,13 +178,14 @@ void import_lammps(const fs::path& data, const std::string& profile_path, const 
                  solid_volume(st.particles) / std::pow(atoms.box_length, 3), out.c_str()));
 }
 
-RunResult time_compression(const Profile& profile, State st, const fs::path& out, std::int64_t steps) {
+RunResult time_compression(const Profile& profile, State st, const fs::path& out, std::int64_t steps,
+                           const RunOptions& options) {
   RunDirectory run(out, RunDirectory::Mode::Overwrite);
   run.write_profile(profile.resolved);
   SeriesWriter series((out / "series.h5").string(), attributes(profile, st));
   st.series = SeriesMemory{};
   st.events = EventMemory{};
-  Driver driver(profile, run, st, series);
+  Driver driver(profile, run, st, series, options);
   driver.enter({Phase::Compression, profile.protocol.rate, steps});
   return driver.run();
 }

@@ -29,6 +29,6 @@ void import_lammps(const std::filesystem::path& data, const std::string& profile
 // `steps` steps of compression at the profile's rate from a prepared state,
 // with output and checkpoints as in a campaign, into `out` (for benchmarks).
 RunResult time_compression(const Profile& profile, State st, const std::filesystem::path& out,
-                           std::int64_t steps);
+                           std::int64_t steps, const RunOptions& options = {});
 
 }  // namespace jamdem

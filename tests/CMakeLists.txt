@@ -28,6 +28,7 @@ add_executable(jamdem_tests
   test_legs.cpp
   test_growth.cpp
   test_quasistatic.cpp
+  test_pass_timing.cpp
   test_lammps_data.cpp
   test_fuzz_inputs.cpp)
 target_link_libraries(jamdem_tests PRIVATE jamdem_core GTest::gtest_main)
