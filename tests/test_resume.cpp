@@ -108,6 +108,15 @@ class Resume : public ::testing::Test {
   int resume(const std::string& out, int threads) {
     return start({"resume", (dir / out).string()}, threads, log).wait();
   }
+  // The leg of a running run's newest checkpoint (published atomically), -1 before the first.
+  std::int64_t final_leg_or_minus_one(const std::string& out) {
+    try {
+      const auto checkpoints = list_checkpoints(dir / out);
+      return checkpoints.empty() ? -1 : read_checkpoint(checkpoints.front(), read_file(dir / out / "profile.toml")).leg;
+    } catch (const std::exception&) {
+      return -1;  // pruned between the listing and the read
+    }
+  }
   // The final particles of a run, from its last checkpoint.
   State final_state(const std::string& out) {
     return read_checkpoint(list_checkpoints(dir / out).front(), read_file(dir / out / "profile.toml"));
@@ -168,7 +177,11 @@ TEST_F(Resume, ACycleKilledWhileUnloadingResumesBitwise) {
   ASSERT_EQ(run("reference", 1), 0) << read_file(log);
   Process p = start({"run", profile.string(), "--out", (dir / "victim").string()}, 2, log);
   wait_for(dir / "victim", "leg 2 of 2");
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  // Then until a checkpoint of the unloading leg exists (a fixed wait was too
+  // short for the sanitized binary on a loaded machine), and a little more.
+  for (int k = 0; k < 1500 && final_leg_or_minus_one("victim") < 1; ++k)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
   ASSERT_EQ(::kill(p.pid, SIGKILL), 0);
   ASSERT_EQ(p.wait(), 128 + SIGKILL) << "the run ended before the kill: unloading is too short for this test";
   const State killed = final_state("victim");
