@@ -207,16 +207,20 @@ RunResult resume_run(const fs::path& out, const RunOptions& options) {
     throw RunDirectoryError("'" + out.string() + "' holds checkpoints but no series.h5 (nor its copy): a state as "
                             "`jamdem import` writes one, or a run whose series was deleted; start a run from it with "
                             "`jamdem run --from " + out.string() + "`, or the run again with `jamdem run --overwrite`");
-  const SeriesWriter::Counts on_disk = [&] {
+  // `use` of series.h5, done again on the copy taken at the last checkpoint
+  // when the file is damaged: it cannot be read, or (a kill in the middle of
+  // a flush, met in a loaded clean-clone CI run) it reads but cannot be cut back.
+  const auto on_series_or_its_copy = [&](const auto& use) {
     try {
-      return SeriesWriter::counts_in(series_path);
+      return use();
     } catch (const h5::Error& e) {
       if (!restore_series_copy(out)) throw;
       run.log(std::string("resume: series.h5 is damaged (") + e.what() +
               "); restored the copy taken at the last checkpoint");
-      return SeriesWriter::counts_in(series_path);
+      return use();
     }
-  }();
+  };
+  const SeriesWriter::Counts on_disk = on_series_or_its_copy([&] { return SeriesWriter::counts_in(series_path); });
   auto loaded = load_newest_checkpoint(
       out, profile.resolved, [&](const std::string& why) { run.log("resume: " + why); },
       [&](const State& st) {
@@ -240,18 +244,8 @@ RunResult resume_run(const fs::path& out, const RunOptions& options) {
                    static_cast<long long>(st.series.rows)));
   RunResult r;
   {
-    // A kill in the middle of a flush can leave a series that opens and
-    // counts its rows but cannot be cut back (met in a loaded clean-clone CI
-    // run): that too is a damaged series, and its copy serves.
     std::optional<SeriesWriter> series;
-    try {
-      series.emplace(series_path, st.series.rows, st.events.events);
-    } catch (const h5::Error& e) {
-      if (!restore_series_copy(out)) throw;
-      run.log(std::string("resume: series.h5 is damaged (") + e.what() +
-              "); restored the copy taken at the last checkpoint");
-      series.emplace(series_path, st.series.rows, st.events.events);
-    }
+    on_series_or_its_copy([&] { series.emplace(series_path, st.series.rows, st.events.events); });
     Driver driver(profile, run, st, *series, options);
     r = driver.run();
   }
