@@ -89,6 +89,7 @@ set(JAMDEM_CORE_SOURCES
   src/engine.cpp
   src/minimiser.cpp
   src/quasistatic.cpp
+  src/contact_set.cpp
   src/observables.cpp
   src/rattlers.cpp
   src/h5.cpp

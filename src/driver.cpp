@@ -9,6 +9,7 @@
 #include <limits>
 
 #include "src/checkpoint.hpp"
+#include "src/contact_set.hpp"
 #include "src/engine.hpp"
 #include "src/events.hpp"
 #include "src/format.hpp"
@@ -296,15 +297,17 @@ class Driver::Impl {
         // event in progress, truncated.
         Detection d = holding() ? Detection{}
                                 : detect_event(st_.events, profile_.events, last_, frame,
-                                               profile_.scene.mean_diameter, last_row);
+                                               diameters_of(st_.particles), profile_.scene.mean_diameter, last_row);
         take_snapshots(frame, d);
         if (d.ended) d.ended->leg = st_.leg;
         if (const std::optional<Event>& event = d.ended) {
           series_.append(*event);
-          run_.log(format("event %lld: phi %.5f -> %.5f, peak K %.3g, p %.4g -> %.4g, %lld particles (%.1f%%)%s",
+          run_.log(format("event %lld: phi %.5f -> %.5f, peak K %.3g, p %.4g -> %.4g, %lld particles (%.1f%%), "
+                          "%lld contacts broken, %lld made%s",
                           static_cast<long long>(st_.events.events), event->phi_start, event->phi_end,
                           event->peak_energy_ratio, event->pressure_before, event->pressure_after,
                           static_cast<long long>(event->participants), 100 * event->participant_fraction,
+                          static_cast<long long>(event->contacts_broken), static_cast<long long>(event->contacts_made),
                           event->truncated ? ", truncated by the end of the leg" : ""));
         }
       }

@@ -32,8 +32,9 @@ struct Event {
   // across the step less its gain in E_p, the energy the rearrangement
   // dissipated; NaN for dynamic events.
   double energy_released = std::numeric_limits<double>::quiet_NaN();
-  // Quasi-static events: contacts of the state before that the state after
-  // has not, and the reverse; -1 for dynamic events (not measured).
+  // Contacts of the state before that the state after has not, and the
+  // reverse (src/contact_set.hpp); -1 where not measured (events of runs
+  // made before these counts existed).
   std::int64_t contacts_broken = -1, contacts_made = -1;
 };
 

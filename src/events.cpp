@@ -2,6 +2,9 @@
 
 #include <cmath>
 #include <numbers>
+#include <tuple>
+
+#include "src/contact_set.hpp"
 
 namespace jamdem {
 
@@ -53,7 +56,7 @@ void remember_elastic_row(EventMemory& m, const Sample& row) {
 }  // namespace
 
 Detection detect_event(EventMemory& m, const EventCriteria& criteria, const Sample& row, const Frame& frame,
-                       double mean_diameter, bool last_row) {
+                       const std::vector<double>& diameter, double mean_diameter, bool last_row) {
   // The baseline follows the quiet level between events: it falls to a
   // lower K/K_a within about ten rows but rises only over about a hundred,
   // so the slowly decaying tails of events (and many small ones in a large
@@ -94,6 +97,11 @@ Detection detect_event(EventMemory& m, const EventCriteria& criteria, const Samp
   e.end_step = row.step;
   e.phi_end = row.phi;
   measure_participants(m.reference.position, frame.position, row.box_length, criteria.displacement * mean_diameter, e);
+  // The "before" row's box: L / d goes as phi^(-1/3), whether the box
+  // shrinks (strain) or, in the engine's units, the particles grow.
+  const double box_before = row.box_length * std::cbrt(row.phi / e.phi_start);
+  std::tie(e.contacts_broken, e.contacts_made) = contact_changes(
+      frame_contacts(m.reference.position, diameter, box_before), frame_contacts(frame.position, diameter, row.box_length));
   m.active = false;
   ++m.events;
   m.reference = frame;  // this row is elastic again

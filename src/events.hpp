@@ -13,7 +13,10 @@
 // within the factor `fall` (default 10). A renewed rise before the fall
 // extends the same event (overlapping events merge). Participants are the
 // particles whose non-affine displacement between the last elastic row
-// before the event and its end exceeds `displacement` <d>. "Before" is that
+// before the event and its end exceeds `displacement` <d>; the contacts
+// broken and made are those between the same two rows (the compression
+// alone changes a few across the event's strain too: compare with an
+// elastic stretch of the same length). "Before" is that
 // last elastic row; "after" (pressure, C*) is the row of lowest pressure
 // within the event, the relaxed state before the compression reloads it
 // (at the end of the decay the compression has already raised p again).
@@ -35,10 +38,11 @@ struct Detection {
   std::optional<Event> ended;
 };
 
-// Feed one row of the series with the particles at that row. At the
-// `last_row` of the compression an event in progress ends, truncated.
+// Feed one row of the series with the particles at that row and their
+// diameters (id order). At the `last_row` of the compression an event in
+// progress ends, truncated.
 Detection detect_event(EventMemory& memory, const EventCriteria& criteria, const Sample& row, const Frame& frame,
-                       double mean_diameter, bool last_row = false);
+                       const std::vector<double>& diameter, double mean_diameter, bool last_row = false);
 
 // Participants of the displacement between two unwrapped snapshots at box
 // side L, and their extent (used by detect_event, tested on its own).

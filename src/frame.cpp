@@ -28,4 +28,10 @@ Frame frame_of(const Particles& p, const Velocities* v) {
   return f;
 }
 
+std::vector<double> diameters_of(const Particles& p) {
+  std::vector<double> d(p.size());
+  for (std::size_t i = 0; i < p.size(); ++i) d[p.id[i]] = p.diameter[i];
+  return d;
+}
+
 }  // namespace jamdem

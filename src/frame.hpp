@@ -19,4 +19,7 @@ struct Frame {
 // particles are taken at rest at their current positions (hand-built states).
 Frame frame_of(const Particles& p, const Velocities* velocity);
 
+// The particles' diameters in id order (a frame's order).
+std::vector<double> diameters_of(const Particles& p);
+
 }  // namespace jamdem

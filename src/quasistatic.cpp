@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <iterator>
 
 namespace jamdem {
 
@@ -69,25 +68,6 @@ void accepted_positions(const QuasistaticMemory& m, std::vector<double> (&out)[3
     out[a].resize(m.accepted_s[a].size());
     for (std::size_t id = 0; id < out[a].size(); ++id) out[a][id] = m.accepted_s[a][id] + m.accepted_image[a][id];
   }
-}
-
-std::vector<double> contact_pairs(const Particles& p, const NeighbourList& list, const ContactMeasurements& c) {
-  std::vector<double> pairs;
-  for (std::size_t i = 0; i < p.size(); ++i)
-    for (std::uint32_t e = list.offset[i]; e < list.offset[i + 1]; ++e) {
-      const std::uint32_t a = p.id[i], b = p.id[list.neighbour[e]];
-      if (c.in_contact[e] && a < b) pairs.push_back(std::ldexp(static_cast<double>(a), 32) + b);
-    }
-  std::sort(pairs.begin(), pairs.end());
-  return pairs;
-}
-
-std::pair<std::int64_t, std::int64_t> contact_changes(const std::vector<double>& before,
-                                                      const std::vector<double>& after) {
-  std::vector<double> broken, made;
-  std::set_difference(before.begin(), before.end(), after.begin(), after.end(), std::back_inserter(broken));
-  std::set_difference(after.begin(), after.end(), before.begin(), before.end(), std::back_inserter(made));
-  return {static_cast<std::int64_t>(broken.size()), static_cast<std::int64_t>(made.size())};
 }
 
 }  // namespace jamdem

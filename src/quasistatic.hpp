@@ -22,11 +22,8 @@
 // the next; while homing in after an undo the step does not grow; after an
 // accepted event-free step outside homing it doubles back towards dphi.
 #include <cstdint>
-#include <utility>
 #include <vector>
 
-#include "kernels/contact_forces.hpp"
-#include "kernels/neighbours.hpp"
 #include "src/profile.hpp"
 #include "src/state.hpp"
 
@@ -59,13 +56,5 @@ void remember_accepted(QuasistaticMemory& m, const Particles& p, std::int64_t st
 void restore_accepted(const QuasistaticMemory& m, Particles& p);
 // The accepted state's unwrapped reduced positions s + image, id order.
 void accepted_positions(const QuasistaticMemory& m, std::vector<double> (&out)[3]);
-
-// The contacts of a measured state, each once, as id_i 2^32 + id_j with
-// id_i < id_j, ascending: independent of the memory order and the team, and
-// exact as doubles (ids are below 2^25), which is how a checkpoint keeps them.
-std::vector<double> contact_pairs(const Particles& p, const NeighbourList& list, const ContactMeasurements& c);
-// The contacts broken and made from `before` to `after` (contact_pairs of each).
-std::pair<std::int64_t, std::int64_t> contact_changes(const std::vector<double>& before,
-                                                      const std::vector<double>& after);
 
 }  // namespace jamdem

@@ -15,6 +15,7 @@ add_executable(jamdem_tests
   test_resume.cpp
   test_disk_faults.cpp
   test_events.cpp
+  test_contact_set.cpp
   test_snapshots.cpp
   test_analysis.cpp
   test_thread_tuner.cpp

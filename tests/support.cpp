@@ -4,6 +4,7 @@
 #include <hdf5.h>
 
 #include <cmath>
+#include <cstring>
 
 #include "src/h5.hpp"
 #include "src/prepare.hpp"
@@ -80,6 +81,18 @@ Reference brute_force_forces(const State& st, const ContactLaw& law, double L, d
       ref.fz[i] += f * n_hat[2], ref.fz[j] -= f * n_hat[2];
     }
   return ref;
+}
+
+std::vector<double> doubles(const std::vector<char>& raw) {
+  std::vector<double> v(raw.size() / sizeof(double));
+  std::memcpy(v.data(), raw.data(), raw.size());
+  return v;
+}
+
+std::vector<std::int64_t> integers(const std::vector<char>& raw) {
+  std::vector<std::int64_t> v(raw.size() / sizeof(std::int64_t));
+  std::memcpy(v.data(), raw.data(), raw.size());
+  return v;
 }
 
 std::map<std::string, std::vector<char>> read_datasets(const std::filesystem::path& file, const std::string& group) {

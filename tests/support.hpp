@@ -1,6 +1,7 @@
 #pragma once
 // Helpers shared by the tests: profiles from text, hand-built states, and an
 // independent O(N^2) reference for the contact forces.
+#include <cstdint>
 #include <filesystem>
 #include <map>
 #include <string>
@@ -34,6 +35,10 @@ Reference brute_force_forces(const State& st, const ContactLaw& law, double L, d
 // series.h5), as raw bytes.
 std::map<std::string, std::vector<char>> read_datasets(const std::filesystem::path& file,
                                                        const std::string& group = "series");
+
+// A dataset's raw bytes (from read_datasets) as doubles, or as 64-bit integers.
+std::vector<double> doubles(const std::vector<char>& raw);
+std::vector<std::int64_t> integers(const std::vector<char>& raw);
 
 // Expect two groups of datasets to hold the same values, bit for bit.
 void expect_identical_datasets(const std::map<std::string, std::vector<char>>& a,

@@ -7,7 +7,6 @@
 #include <unistd.h>
 
 #include <cmath>
-#include <cstring>
 #include <tuple>
 
 #include "src/branch.hpp"
@@ -39,12 +38,6 @@ rate = -3e-4
 every_phi = 2e-4
 checkpoint_every_steps = 3000
 )";
-
-std::vector<double> doubles(const std::vector<char>& raw) {
-  std::vector<double> v(raw.size() / sizeof(double));
-  std::memcpy(v.data(), raw.data(), raw.size());
-  return v;
-}
 
 // One parent run for all the tests; each test's branches go in its own directory.
 struct Branching : ::testing::Test {

@@ -42,7 +42,8 @@ std::vector<Event> detect_all(const Synthetic& synthetic, int rows) {
   EventMemory memory;
   std::vector<Event> events;
   for (int k = 0; k < rows; ++k)
-    if (auto e = detect_event(memory, profile.events, synthetic.row(k), frame, 1.0, k == rows - 1).ended)
+    if (auto e = detect_event(memory, profile.events, synthetic.row(k), frame, diameters_of(st.particles), 1.0,
+                              k == rows - 1).ended)
       events.push_back(*e);
   return events;
 }

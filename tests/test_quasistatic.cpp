@@ -12,9 +12,9 @@
 #include <cmath>
 #include <functional>
 #include <cstdio>
-#include <cstring>
 #include <random>
 
+#include "src/contact_set.hpp"
 #include "src/minimiser.hpp"
 #include "src/prepare.hpp"
 #include "src/quasistatic.hpp"
@@ -206,14 +206,6 @@ TEST(Quasistatic, StepsAreHalvedAroundAnEventAndGrowBackAfterIt) {
   EXPECT_EQ(next_trial_phi(0.65, 0.62, 1e-3), 0.649) << "unloading steps down";
 }
 
-TEST(Quasistatic, ContactsBrokenAndMadeAreTheSetDifferences) {
-  const auto pair = [](double a, double b) { return std::ldexp(a, 32) + b; };
-  const std::vector<double> before = {pair(0, 1), pair(0, 2), pair(3, 4)};
-  const std::vector<double> after = {pair(0, 2), pair(1, 3), pair(3, 4), pair(4, 5)};
-  EXPECT_EQ(contact_changes(before, after), std::make_pair(std::int64_t{1}, std::int64_t{2}));
-  EXPECT_EQ(contact_changes(after, after), std::make_pair(std::int64_t{0}, std::int64_t{0}));
-}
-
 TEST(Quasistatic, AnElasticStepDissipatesNothingAndALossIsAnEvent) {
   // p linear in V (an elastic branch): the trapezoid of -p dV is the exact
   // gain in E_p.
@@ -260,17 +252,6 @@ struct QuasistaticRun : ::testing::Test {
     return read_datasets(dir / name / "series.h5", group);
   }
 };
-
-std::vector<double> doubles(const std::vector<char>& raw) {
-  std::vector<double> v(raw.size() / 8);
-  std::memcpy(v.data(), raw.data(), raw.size());
-  return v;
-}
-std::vector<std::int64_t> integers(const std::vector<char>& raw) {
-  std::vector<std::int64_t> v(raw.size() / 8);
-  std::memcpy(v.data(), raw.data(), raw.size());
-  return v;
-}
 
 TEST_F(QuasistaticRun, IsBitwiseIdenticalOnOneTwoAndThreeThreads) {
   // Short and loosely minimised: FIRE meets two barriers an iteration, and
