@@ -58,15 +58,14 @@ else()
   add_compile_definitions(JAMDEM_ARCH="x86-64")
 endif()
 
-# The engine's revision goes into every output file's attributes.
-execute_process(COMMAND git describe --always --dirty --abbrev=12
-                WORKING_DIRECTORY ${CMAKE_SOURCE_DIR}
-                OUTPUT_VARIABLE JAMDEM_REVISION OUTPUT_STRIP_TRAILING_WHITESPACE
-                ERROR_QUIET)
-if(NOT JAMDEM_REVISION)
-  set(JAMDEM_REVISION "unknown")
-endif()
-configure_file(src/revision.hpp.in ${CMAKE_BINARY_DIR}/generated/revision.hpp @ONLY)
+# The engine's revision goes into every output file's attributes: taken at
+# every build (src/revision.cmake), so a build after a commit records it.
+set(JAMDEM_REVISION_HEADER ${CMAKE_BINARY_DIR}/generated/revision.hpp)
+add_custom_target(jamdem_revision
+                  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DOUTPUT=${JAMDEM_REVISION_HEADER}
+                          -P ${CMAKE_SOURCE_DIR}/src/revision.cmake
+                  BYPRODUCTS ${JAMDEM_REVISION_HEADER}
+                  COMMENT "jamdem revision")
 
 # The kernels compiled once per ISA path; the rest of kernels/ once.
 set(JAMDEM_ISA_SOURCES
@@ -147,6 +146,7 @@ else()
 endif()
 
 add_library(jamdem_core STATIC ${JAMDEM_CORE_SOURCES})
+add_dependencies(jamdem_core jamdem_revision)
 target_include_directories(jamdem_core PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated ${HDF5_INCLUDE_DIRS})
 target_link_libraries(jamdem_core PUBLIC jamdem_kernels Eigen3::Eigen tomlplusplus::tomlplusplus ${HDF5_C_LIBRARIES})
 
