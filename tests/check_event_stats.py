@@ -109,7 +109,18 @@ def events_of(kind, rng, rows):
             "coordination_before": np.full(n, 6.1), "coordination_after": np.full(n, 6.0),
             "participants": np.full(n, 10, np.int64), "participant_fraction": rng.uniform(0.001, 0.5, n),
             "radius_of_gyration": rg * L_end, "center": s * L_end[:, None], "truncated": truncated,
-            "leg": np.zeros(n, np.int64)}
+            "leg": np.zeros(n, np.int64), **contacts_of(kind, n)}
+
+
+def contacts_of(kind, n):
+    """Contacts broken and made: 6 and 7 at odd indices, none at even ones, 100 at the two events left
+    out; R's catalogues predate the counts (no columns)."""
+    if kind == "R":
+        return {}
+    odd = np.arange(n) % 2
+    broken, made = 6 * odd, 7 * odd
+    broken[[0, -1]] = made[[0, -1]] = 100
+    return {"contacts_broken": broken.astype(np.int64), "contacts_made": made.astype(np.int64)}
 
 
 def write_run(run_dir, kind, seed, events):
@@ -155,6 +166,15 @@ def check_groups(groups, failures):
     check(0.9 < d < 1.1, f"P: consecutive / random-pair distance {d:.3f} ~ 1", failures)
     check(abs(P["distance"]["mean_uniform_over_L"] - 0.4803) < 0.005, "uniform points: mean distance 0.480 L",
           failures)
+
+    sizes = P["sizes"]
+    check(2.9 < sizes["contacts_broken"]["value"] < 3.1 and 3.4 < sizes["contacts_made"]["value"] < 3.6
+          and 0.48 < sizes["changed_no_contact"]["value"] < 0.52,
+          f"P: contacts broken {sizes['contacts_broken']['value']:.3f} ~ 3, made "
+          f"{sizes['contacts_made']['value']:.3f} ~ 3.5, half changed none "
+          f"({sizes['changed_no_contact']['value']:.3f}), the left-out events not counted", failures)
+    check(np.isnan(R["sizes"]["contacts_broken"]["value"]),
+          "R: a catalogue without the counts has no contact statistics", failures)
 
     cv, trig = C["waiting"]["cv"], {t["window_over_mean_wait"]: t for t in C["triggering"]}
     check(cv["ci_low"] > 1.5, f"C: CV {cv['value']:.3f} [{cv['ci_low']:.3f}, ...] well above 1", failures)

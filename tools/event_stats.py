@@ -19,7 +19,10 @@ Truncated events (still in progress when the leg ended) are left out unless
 runs (seeds) with replacement:
 
 1. sizes: participant fraction, pressure drop (before - after) in p <d>/k_n
-   and relative to the pressure before, C* drop; and against phi - phi_J;
+   and relative to the pressure before, C* drop, contacts broken and made
+   (where the catalogue measured them) and the share of events that changed
+   no contact (a kinetic burst that rearranged nothing); and against
+   phi - phi_J;
 2. waiting strain, phi_start of one event to phi_start of the next in the
    same run: mean, coefficient of variation (1 for a memoryless process)
    and the Kolmogorov-Smirnov distance to the exponential of the same mean,
@@ -55,7 +58,10 @@ DEFAULT_GROUP = ("rate_label", "particles")
 SERIES_FIELDS = ("step", "phi", "box_length", "energy_ratio", "leg")
 EVENT_FIELDS = ("start_step", "end_step", "phi_start", "phi_end", "pressure_before", "pressure_after",
                 "coordination_before", "coordination_after", "participants", "participant_fraction",
-                "radius_of_gyration", "center", "truncated", "leg")
+                "radius_of_gyration", "center", "truncated", "leg", "contacts_broken", "contacts_made")
+# Columns older catalogues lack, and what they read as: "not measured" for
+# the contact counts (-1, as the writer records it), zero otherwise.
+MISSING = {"contacts_broken": -1, "contacts_made": -1}
 
 
 class StatsError(Exception):
@@ -103,8 +109,8 @@ def load_run(run_dir, keep_truncated):
         attrs = {k: attribute(v) for k, v in f.attrs.items()}
         series, rows = read_table(f["series"], SERIES_FIELDS)
         events, n_events = read_table(f["events"], EVENT_FIELDS)
-    for name in EVENT_FIELDS:  # a column older files lack reads as zeros, as the writer adds it
-        events.setdefault(name, np.zeros((n_events, 3) if name == "center" else n_events))
+    for name in EVENT_FIELDS:  # a column older files lack (see MISSING)
+        events.setdefault(name, np.full((n_events, 3) if name == "center" else n_events, MISSING.get(name, 0)))
     if rows == 0:
         return None
     first = series["leg"] == 0 if "leg" in series else np.ones(rows, bool)
@@ -197,11 +203,25 @@ def size_measures():
         "pressure_drop": lambda r: (r["events"]["pressure_before"] - r["events"]["pressure_after"]) * r["scale"],
         "relative_pressure_drop": lambda r: 1 - r["events"]["pressure_after"] / r["events"]["pressure_before"],
         "coordination_drop": lambda r: finite(r["events"]["coordination_before"] - r["events"]["coordination_after"]),
+        # Contacts broken and made across the event, where measured (-1 where not).
+        "contacts_broken": lambda r: measured(r["events"]["contacts_broken"]),
+        "contacts_made": lambda r: measured(r["events"]["contacts_made"]),
+        "changed_no_contact": lambda r: measured_pairs(r, lambda b, m: (b + m == 0).astype(float)),
     }
 
 
 def finite(x):
     return x[np.isfinite(x)]  # C* is NaN where every particle is a rattler
+
+
+def measured(counts):
+    return counts[counts >= 0].astype(float)
+
+
+def measured_pairs(run, f):
+    b, m = run["events"]["contacts_broken"], run["events"]["contacts_made"]
+    keep = (b >= 0) & (m >= 0)
+    return f(b[keep], m[keep])
 
 
 # Waiting strains are measured from an event's start (its last elastic row) or
