@@ -168,5 +168,19 @@ TEST_F(Plans, ADirectoryHoldingOtherFilesIsRefused) {
   EXPECT_FALSE(fs::exists(dir / "campaign.toml"));
 }
 
+TEST(ShippedPlans, EveryOneExpandsWithEveryRunsProfileValid) {
+  int count = 0;
+  for (const auto& entry : fs::directory_iterator(JAMDEM_SOURCE_DIR "/plans")) {
+    if (entry.path().extension() != ".toml") continue;
+    try {
+      EXPECT_GE(load_plan(entry.path()).runs.size(), 1u) << entry.path();
+    } catch (const std::exception& e) {
+      ADD_FAILURE() << entry.path() << ": " << e.what();
+    }
+    ++count;
+  }
+  EXPECT_GE(count, 10);
+}
+
 }  // namespace
 }  // namespace jamdem::test
