@@ -85,6 +85,10 @@ set_tests_properties(outputs.ParaViewReadsTheSnapshots PROPERTIES SKIP_RETURN_CO
 # each should (about 20 s; no binary needed).
 add_test(NAME outputs.EventStatsTellPoissonFromClusteredEvents
          COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_event_stats.py ${CMAKE_SOURCE_DIR})
+# tools/jamming_vs_preparation.py on a synthetic campaign of known jamming
+# points (seconds; no binary needed).
+add_test(NAME outputs.JammingAgainstPreparationRate
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_jamming_vs_preparation.py ${CMAKE_SOURCE_DIR})
 
 # A campaign through a real one-node SLURM cluster (started and stopped by the
 # test, as root; tests/slurm/): every array task is signalled before its
