@@ -82,6 +82,10 @@ def student_t_sf(t, dof):
     if t == 0:
         return 0.5
     x = dof / (dof + t * t)
+    if x >= 1:  # t so small that t^2 vanishes against dof: P = 1/2 to rounding
+        return 0.5
+    if x <= 0:  # t so large that dof vanishes against t^2
+        return 0.0
     a, b = dof / 2, 0.5
     # Lentz's continued fraction for I_x(a, b) (x < (a+1)/(a+b+2) here, or swap).
     def betacf(a, b, x):
@@ -110,7 +114,7 @@ def two_sided(t, dof):
     if not (math.isfinite(t) and dof > 0):
         return math.nan, math.nan
     p = min(1.0, 2 * student_t_sf(abs(t), dof))
-    z = NormalDist().inv_cdf(1 - max(p, 1e-300) / 2) if p < 1 else 0.0
+    z = -NormalDist().inv_cdf(max(p, 1e-300) / 2) if p < 1 else 0.0  # the lower tail: 1 - p/2 rounds to 1
     return p, math.copysign(z, t)
 
 

@@ -85,6 +85,9 @@ set_tests_properties(outputs.ParaViewReadsTheSnapshots PROPERTIES SKIP_RETURN_CO
 # each should (about 20 s; no binary needed).
 add_test(NAME outputs.EventStatsTellPoissonFromClusteredEvents
          COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_event_stats.py ${CMAKE_SOURCE_DIR})
+# bench/ensemble_compare.py's t and KS p values against tables (seconds).
+add_test(NAME outputs.EnsembleCompareMatchesTheTables
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_ensemble_compare.py ${CMAKE_SOURCE_DIR})
 # tools/jamming_vs_preparation.py on a synthetic campaign of known jamming
 # points (seconds; no binary needed).
 add_test(NAME outputs.JammingAgainstPreparationRate
