@@ -209,7 +209,8 @@ Branch load_branch(const BranchPoint& where, const Profile& child) {
     throw BranchError(from + ": the branch point is at phi = " + format("%.6f", b.phi) + ", and protocol.phi_end = " +
                       format("%.6f", pr.phi_end) + " cannot be reached from there at a " +
                       (pr.rate < 0 ? "compressing" : "decompressing") + " rate; set phi_end beyond the branch point");
-  b.continues_clock = one_leg && st.strain_rate == pr.rate && child.dt() == parent_dt;
+  b.continues_clock = one_leg && pr.driving == parent.protocol.driving && st.strain_rate == pr.rate &&
+                      child.dt() == parent_dt;
   if (b.continues_clock) {
     // The parent's compression goes on: the same phase start, its end moved
     // from the parent's phi_end to the branch's (by nothing when they agree,

@@ -6,8 +6,9 @@
 //
 // The scene must be the parent's: every scene.* and contact.* key equal.
 // Everything else may change: the rate, phi_end, the time step, the skin,
-// the output, snapshot and event settings (the preparation keys describe a
-// preparation a branch does not run). A branch at the parent's rate and dt
+// the driving, the output, snapshot and event settings (the preparation keys
+// describe a preparation a branch does not run). A branch at the parent's
+// driving, rate and dt
 // keeps the parent's compression clock (L(t) from the same phase start), so
 // with an unchanged profile it is, bit for bit, the continuation of the
 // parent from that checkpoint; at another rate or dt the compression starts
@@ -61,7 +62,7 @@ struct Branch {
   double phi = 0;
   std::string revision;  // of the jamdem that wrote the checkpoint
   std::int64_t content_hash = 0;
-  bool continues_clock = false;  // the parent's rate and dt: its compression clock goes on
+  bool continues_clock = false;  // the parent's driving, rate and dt: its compression clock goes on
 };
 
 // The parent's state at `at`, checked against `child` and set up for its

@@ -46,6 +46,10 @@ class Driver::Impl {
     engine_.time_passes(time_passes_);
   }
 
+  void begin_branch_compression() {
+    if (minimiser_) begin_quasistatic_leg();
+  }
+
   void enter(Phase phase) { enter(phases_[static_cast<std::size_t>(phase)]); }
   void enter(const PhasePlan& ph) {
     const Phase phase = ph.phase;
@@ -559,6 +563,7 @@ class Driver::Impl {
 Driver::Driver(const Profile& profile, RunDirectory& run, State& st, SeriesWriter& series, const RunOptions& options)
     : impl_(std::make_unique<Impl>(profile, run, st, series, options)) {}
 Driver::~Driver() = default;
+void Driver::begin_branch_compression() { impl_->begin_branch_compression(); }
 void Driver::enter(Phase phase) { impl_->enter(phase); }
 void Driver::enter(const PhasePlan& ph) { impl_->enter(ph); }
 void Driver::checkpoint() { impl_->checkpoint(); }

@@ -46,6 +46,9 @@ class Driver {
   ~Driver();
   void enter(Phase phase);  // start the phase at the current step
   void enter(const PhasePlan& ph);
+  // A branch's new compression, already set up in the State: a quasi-static
+  // one starts its first strain step and minimisation here.
+  void begin_branch_compression();
   void checkpoint();
   RunResult run();  // to the end of the protocol, or until a stop signal
 

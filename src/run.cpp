@@ -99,14 +99,16 @@ RunResult summarize(RunDirectory& run, const RunResult& r) {
 }
 
 // A new run directory's series and driver, from `st` on (entering `first`
-// when given), then its summary.
+// when given; else a branch, `new_compression` when it does not continue
+// its parent's), then its summary.
 RunResult drive_new(RunDirectory& run, const Profile& profile, State& st, const SeriesAttributes& attrs,
-                    const RunOptions& options, std::optional<Phase> first) {
+                    const RunOptions& options, std::optional<Phase> first, bool new_compression = false) {
   RunResult r;
   {
     SeriesWriter series((run.path() / "series.h5").string(), attrs);
     Driver driver(profile, run, st, series, options);
     if (first) driver.enter(*first);
+    if (new_compression) driver.begin_branch_compression();
     driver.checkpoint();  // so that a run killed at once can still be resumed
     r = driver.run();
   }
@@ -146,7 +148,7 @@ RunResult start_branch(const Profile& profile, Branch from, const fs::path& out,
   a.integers["branch_step"] = from.step;
   a.integers["branch_content_hash"] = from.content_hash;
   a.numbers["branch_phi"] = from.phi;
-  return drive_new(run, profile, st, a, options, std::nullopt);
+  return drive_new(run, profile, st, a, options, std::nullopt, !from.continues_clock);
 }
 
 void export_lammps(const BranchPoint& at, const fs::path& data) {

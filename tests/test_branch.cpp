@@ -124,6 +124,30 @@ TEST_F(Branching, AtAnotherRateANewCompressionStartsAtTheBranchPointAndSaysWhere
   EXPECT_NEAR(q.back(), 0.68, 2e-3 * further.dt() * 0.68);
 }
 
+TEST_F(Branching, AnotherDrivingStartsItsOwnCompressionAtTheBranchPoint) {
+  // At the parent's rate and dt, a quasi-static or growth branch once went on
+  // with the parent's strain clock: AQS wrote no row, growth scaled the
+  // masses from the parent's phi_start.
+  for (const char* driving : {"quasistatic", "growth"}) {
+    const Profile child = parse_profile(kParent, "<child>", {std::string("protocol.driving=") + driving,
+                                                             "protocol.phi_end=0.667", "quasistatic.dphi=5e-4"});
+    Branch b = load_branch(parse_branch_point(parent.string()), child);
+    EXPECT_FALSE(b.continues_clock) << driving;
+  }
+  const Profile aqs = parse_profile(kParent, "<child>", {"protocol.driving=quasistatic", "protocol.phi_end=0.667",
+                                                         "quasistatic.dphi=5e-4", "quasistatic.force_tolerance=1e-8"});
+  Branch b = load_branch(parse_branch_point(parent.string()), aqs);
+  const double phi = b.phi;
+  start_branch(aqs, std::move(b), dir / "aqs", false);
+  const auto s = read_datasets(dir / "aqs" / "series.h5");
+  const std::vector<double> p = doubles(s.at("phi"));
+  const std::vector<std::int64_t> converged = integers(s.at("minimisation_converged"));
+  ASSERT_GE(p.size(), 4u) << "a minimised state at the branch point and at every strain step";
+  EXPECT_DOUBLE_EQ(p.front(), phi);
+  EXPECT_NEAR(p.back(), 0.667, 1e-12);
+  for (std::int64_t c : converged) EXPECT_EQ(c, 1);
+}
+
 TEST_F(Branching, FromASnapshotTheCompressionStartsAtItsParticlesAndBox) {
   const fs::path snapshot = SnapshotWriter::file_of(parent, 2);
   ASSERT_TRUE(fs::exists(snapshot));
