@@ -122,7 +122,8 @@ class Driver::Impl {
     checkpoint();
     r.steps = st_.step - first_step;
     r.rows = series_.rows();
-    r.rebuilds = engine_.neighbours().builds;
+    // The dynamics' lists and, for quasi-static legs, the minimiser's own.
+    r.rebuilds = engine_.neighbours().builds + (minimiser_ ? minimiser_->neighbours().builds : 0);
     if (time_passes_) {
       r.passes = engine_.pass_seconds();
       r.output_seconds = output_seconds_;
@@ -140,7 +141,7 @@ class Driver::Impl {
       run_.log(format("done: %lld steps, %lld rows in %s, %.3g particle-steps/s, %lld neighbour rebuilds, "
                       "%lld checkpoints in %.3g s (%.2g%% of the wall time)",
                       static_cast<long long>(st_.step), static_cast<long long>(r.rows), format_duration(r.wall_seconds).c_str(),
-                      r.particle_steps_per_second, static_cast<long long>(engine_.neighbours().builds),
+                      r.particle_steps_per_second, static_cast<long long>(r.rebuilds),
                       static_cast<long long>(checkpoints_), checkpoint_seconds_,
                       100 * checkpoint_seconds_ / std::max(r.wall_seconds, 1e-9)));
     progress(true);
