@@ -240,6 +240,10 @@ def main():
         groups = tomllib.loads((tmp / "by-rate" / "summary.toml").read_text())["group"] if r.returncode == 0 else []
         check(sorted(g["group"]["protocol.rate"] for g in groups) == list("CDPR"),
               "--group-by protocol.rate: the profile's groups", failures)
+        r = run_tool(source, campaign, "--finished", "--no-figures", "--bootstrap", 10, "--out", tmp / "finished")
+        groups = tomllib.loads((tmp / "finished" / "summary.toml").read_text())["group"] if r.returncode == 0 else []
+        check([(g["group"]["rate_label"], len(g["runs"])) for g in groups] == [("P", 1)],
+              "--finished: only the run with a summary.toml (P seed 1)", failures)
         check_errors(source, tmp, failures)
     if failures:
         sys.exit(f"{len(failures)} check(s) failed")

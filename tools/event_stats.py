@@ -2,10 +2,10 @@
 """Event statistics over the seeds of jamdem campaigns: sizes, waiting strains, triggering.
 
     tools/event_stats.py CAMPAIGN_DIR [CAMPAIGN_DIR ...] [--group-by KEY ...]
-                         [--out DIR] [--bootstrap 2000] [--seed 1] [--keep-truncated]
+                         [--out DIR] [--bootstrap 2000] [--seed 1] [--keep-truncated] [--finished]
 
 Reads every CAMPAIGN_DIR/runs/<name>/series.h5 (read-only, also while the
-campaign runs) and groups the runs by rate label and N (root attributes
+campaign runs; with --finished only the runs with a summary.toml) and groups the runs by rate label and N (root attributes
 rate_label and particles), or by --group-by keys: a profile key such as
 protocol.rate (from the run's resolved profile.toml) or a root attribute of
 series.h5. Runs of several campaign directories in one group are pooled.
@@ -609,9 +609,13 @@ def main(argv=None):
     parser.add_argument("--seed", type=int, default=1, help="seed of the bootstrap (default 1)")
     parser.add_argument("--keep-truncated", action="store_true", help="count truncated events too")
     parser.add_argument("--no-figures", action="store_true", help="write the summaries only")
+    parser.add_argument("--finished", action="store_true",
+                        help="only the runs that have finished (a summary.toml): a running one would count as a "
+                             "seed with the events it has so far")
     args = parser.parse_args(argv)
     try:
-        runs = [r for r in (load_run(d, args.keep_truncated) for d in find_runs(args.campaigns)) if r]
+        dirs = [d for d in find_runs(args.campaigns) if not args.finished or (d / "summary.toml").is_file()]
+        runs = [r for r in (load_run(d, args.keep_truncated) for d in dirs) if r]
         if not runs:
             raise StatsError("no run has a row of series yet")
         by_key = {}
