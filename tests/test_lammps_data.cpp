@@ -58,9 +58,9 @@ struct LammpsData : ::testing::Test {
 
 TEST_F(LammpsData, AnExportImportedAndExportedAgainIsTheSameToTheLastDigit) {
   start_run(parse_profile(kSmall, "<lammps test>"), dir / "run", false);
-  export_lammps({dir / "run", std::nullopt}, dir / "a.data");
+  export_lammps(parse_branch_point((dir / "run").string()), dir / "a.data");
   import_lammps(dir / "a.data", "", {}, dir / "imported");
-  export_lammps({dir / "imported", std::nullopt}, dir / "b.data");
+  export_lammps(parse_branch_point((dir / "imported").string()), dir / "b.data");
   const auto a = lines_of(dir / "a.data"), b = lines_of(dir / "b.data");
   ASSERT_EQ(a.size(), b.size());
   std::size_t velocities = 0;
