@@ -1,6 +1,7 @@
 #include "src/contact_set.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <iterator>
 
@@ -34,36 +35,36 @@ std::vector<double> frame_contacts(const std::vector<double> (&position)[3], con
   // cell twice, so small boxes use one cell (all pairs).
   int cells = largest > 0 ? static_cast<int>(std::floor(L / largest)) : 1;
   if (cells < 3) cells = 1;
+  const int reach = cells == 1 ? 0 : 1;
+  const auto cell_index = [cells](int x, int y, int z) {
+    const auto wrap = [cells](int c) { return static_cast<std::size_t>((c + cells) % cells); };
+    return (wrap(x) * static_cast<std::size_t>(cells) + wrap(y)) * static_cast<std::size_t>(cells) + wrap(z);
+  };
   std::vector<double> s[3];
+  std::vector<std::array<int, 3>> cell_of(n);
   std::vector<std::vector<std::uint32_t>> members(static_cast<std::size_t>(cells) * cells * cells);
   for (int a = 0; a < 3; ++a) s[a].resize(n);
   for (std::size_t i = 0; i < n; ++i) {
-    int c[3];
     for (int a = 0; a < 3; ++a) {
       s[a][i] = position[a][i] - std::floor(position[a][i]);
-      c[a] = std::min(cells - 1, static_cast<int>(s[a][i] * cells));
+      cell_of[i][a] = std::min(cells - 1, static_cast<int>(s[a][i] * cells));
     }
-    members[(static_cast<std::size_t>(c[0]) * cells + c[1]) * cells + c[2]].push_back(static_cast<std::uint32_t>(i));
+    members[cell_index(cell_of[i][0], cell_of[i][1], cell_of[i][2])].push_back(static_cast<std::uint32_t>(i));
   }
-  const int reach = cells == 1 ? 0 : 1;
   std::vector<double> pairs;
-  for (int cx = 0; cx < cells; ++cx)
-    for (int cy = 0; cy < cells; ++cy)
-      for (int cz = 0; cz < cells; ++cz)
-        for (std::uint32_t i : members[(static_cast<std::size_t>(cx) * cells + cy) * cells + cz])
-          for (int ox = -reach; ox <= reach; ++ox)
-            for (int oy = -reach; oy <= reach; ++oy)
-              for (int oz = -reach; oz <= reach; ++oz) {
-                const int nx = (cx + ox + cells) % cells, ny = (cy + oy + cells) % cells,
-                          nz = (cz + oz + cells) % cells;
-                for (std::uint32_t j : members[(static_cast<std::size_t>(nx) * cells + ny) * cells + nz]) {
-                  if (j <= i) continue;  // each pair once
-                  const double dx = L * minimum_image(s[0][i] - s[0][j]), dy = L * minimum_image(s[1][i] - s[1][j]),
-                               dz = L * minimum_image(s[2][i] - s[2][j]);
-                  const double sigma = 0.5 * (diameter[i] + diameter[j]);
-                  if (dx * dx + dy * dy + dz * dz < sigma * sigma) pairs.push_back(pair_key(i, j));
-                }
-              }
+  const auto test = [&](std::uint32_t i, std::uint32_t j) {
+    double r2 = 0;
+    for (int a = 0; a < 3; ++a) r2 += std::pow(L * minimum_image(s[a][i] - s[a][j]), 2);
+    if (r2 < std::pow(0.5 * (diameter[i] + diameter[j]), 2)) pairs.push_back(pair_key(i, j));
+  };
+  for (std::uint32_t i = 0; i < n; ++i) {
+    const auto [cx, cy, cz] = cell_of[i];
+    for (int ox = -reach; ox <= reach; ++ox)
+      for (int oy = -reach; oy <= reach; ++oy)
+        for (int oz = -reach; oz <= reach; ++oz)
+          for (std::uint32_t j : members[cell_index(cx + ox, cy + oy, cz + oz)])
+            if (j > i) test(i, j);  // each pair once
+  }
   std::sort(pairs.begin(), pairs.end());
   return pairs;
 }

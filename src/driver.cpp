@@ -39,6 +39,7 @@ class Driver::Impl {
   Impl(const Profile& profile, RunDirectory& run, State& st, SeriesWriter& series, const RunOptions& options)
       : profile_(profile), run_(run), st_(st), series_(series), engine_(profile, st), phases_(phase_plan(profile)),
         snapshots_(run.path(), st.snapshots.count), dt_(phase_dt(profile, st.phase)), solid_(solid_volume(st.particles)),
+        diameter_by_id_(diameters_of(st.particles)),
         adapt_threads_(options.adapt_threads), tuner_(omp_get_max_threads()) {
     total_steps_ = protocol_steps(profile);
     if (profile.protocol.quasistatic()) minimiser_ = std::make_unique<Minimiser>(profile, st);
@@ -302,7 +303,7 @@ class Driver::Impl {
         // event in progress, truncated.
         Detection d = holding() ? Detection{}
                                 : detect_event(st_.events, profile_.events, last_, frame,
-                                               diameters_of(st_.particles), profile_.scene.mean_diameter, last_row);
+                                               diameter_by_id_, profile_.scene.mean_diameter, last_row);
         take_snapshots(frame, d);
         if (d.ended) d.ended->leg = st_.leg;
         if (const std::optional<Event>& event = d.ended) {
@@ -547,6 +548,9 @@ class Driver::Impl {
   std::vector<PhasePlan> phases_;
   SnapshotWriter snapshots_;
   double dt_, solid_;
+  // Fixed after the preparation (growth scales the box in the engine's
+  // units, not the diameters): the event detector's contact sets use them.
+  const std::vector<double> diameter_by_id_;
   std::int64_t total_steps_ = 0;
   Sample last_{};
   bool adapt_threads_;

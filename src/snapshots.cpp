@@ -76,8 +76,7 @@ std::int64_t SnapshotWriter::write(SnapshotMemory& m, const SnapshotRow& row, co
   const Frame& f = *row.frame;
   const std::size_t n = f.size();
   const double L = row.box_length;
-  std::vector<double> diameter(n);
-  for (std::size_t i = 0; i < particles.size(); ++i) diameter[particles.id[i]] = particles.diameter[i];
+  const std::vector<double> diameter = diameters_of(particles);
   const std::int64_t index = m.count;
   const fs::path dir = run_ / "snapshots", final_path = file_of(run_, index);
   const fs::path tmp = final_path.string() + ".tmp";
