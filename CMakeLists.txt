@@ -71,6 +71,7 @@ add_custom_target(jamdem_revision
 set(JAMDEM_ISA_SOURCES
   kernels/contact_forces.cpp
   kernels/integrate.cpp
+  kernels/neighbour_range.cpp
   kernels/kernel_table.cpp)
 set(JAMDEM_KERNEL_SOURCES
   kernels/cells.cpp

@@ -1,6 +1,7 @@
 #pragma once
 // Run-time dispatch of the hot kernels (issue 15): one binary holds the force
-// pass and the integration (kernels/contact_forces.cpp, kernels/integrate.cpp)
+// pass, the integration and the neighbour build's distance test
+// (kernels/contact_forces.cpp, kernels/integrate.cpp, kernels/neighbour_range.cpp)
 // compiled for several instruction sets, each into its own namespace
 // (kernels/isa_kernels.hpp), and jamdem::compute_contact_forces and
 // jamdem::integrate call the path chosen once, at start: the one the
@@ -26,6 +27,12 @@ struct KernelTable {
                                  const ContactLaw&, double, double, ContactMeasurements*);
   double (*integrate)(Particles&, const NeighbourList&, const Decomposition&, PackedParticles&, int, double, double,
                       double, Velocities*, double);
+  // A neighbour build's distance test (kernels/neighbours.cpp): of the
+  // `count` candidates j of particle i, those with j != i and r_ij <
+  // sigma_ij + skin, in their order, into `found` (room for `count`);
+  // returns how many.
+  std::size_t (*keep_within_range)(const Particles& p, std::size_t i, const std::uint32_t* candidates,
+                                   std::size_t count, double L, double skin, std::uint32_t* found);
 };
 
 struct IsaPath {

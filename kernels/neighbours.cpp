@@ -6,6 +6,8 @@
 
 #include <omp.h>
 
+#include "kernels/dispatch.hpp"
+
 namespace jamdem {
 
 double NeighbourList::displacement_margin(double L) const {
@@ -35,40 +37,6 @@ void gather_candidates(const Particles& p, const CellGrid& grid, std::size_t i, 
         const std::uint32_t r = grid.morton_rank[(static_cast<std::size_t>(z) * g + y) * g + x];
         add_run(grid.cell_start[r], grid.cell_start[r + 1]);
       }
-}
-
-// Append to `found` the candidates j != i within the list range of i,
-// r_ij < sigma_ij + skin: the test for all candidates as one SIMD loop, then
-// a branch-free compaction (the scalar test, with a branch per candidate
-// taken about one time in twelve, was slower: bench/README.md, step 16).
-void keep_within_range(const Particles& p, std::size_t i, const std::vector<std::uint32_t>& candidates, double L,
-                       double skin, std::vector<std::uint32_t>& found) {
-  thread_local std::vector<std::uint8_t> within;
-  const std::size_t count = candidates.size();
-  within.resize(count);
-  const double* __restrict sx = p.sx.data();
-  const double* __restrict sy = p.sy.data();
-  const double* __restrict sz = p.sz.data();
-  const double* __restrict diameter = p.diameter.data();
-  const std::uint32_t* __restrict c = candidates.data();
-  std::uint8_t* __restrict w = within.data();
-  const double xi = sx[i], yi = sy[i], zi = sz[i], di = diameter[i];
-#pragma omp simd
-  for (std::size_t k = 0; k < count; ++k) {
-    const std::uint32_t j = c[k];
-    const double dx = minimum_image(xi - sx[j]);
-    const double dy = minimum_image(yi - sy[j]);
-    const double dz = minimum_image(zi - sz[j]);
-    const double range = 0.5 * (di + diameter[j]) + skin;
-    w[k] = (L * L * (dx * dx + dy * dy + dz * dz) < range * range) & (j != i);
-  }
-  std::size_t at = found.size();
-  found.resize(at + count);
-  for (std::size_t k = 0; k < count; ++k) {
-    found[at] = c[k];
-    at += w[k];
-  }
-  found.resize(at);
 }
 
 // The phases of a build, each a team function (every thread calls it; it
@@ -106,12 +74,14 @@ void list_in_rows(const Particles& p, double L, double skin, const CellGrid& gri
                   ThreadShare mine) {
   thread_local std::vector<std::uint32_t> found, candidates;
   found.clear();
+  const auto keep_within_range = active_isa().kernels->keep_within_range;  // the distance test, vectorised
   std::uint32_t candidates_of = NeighbourList::kNoParticle;  // the cell whose candidates those are
   for (std::size_t i = mine.begin; i < mine.end; ++i) {
     const std::size_t start = found.size();
     const std::uint32_t cell = grid.rank_of(p.sx[i], p.sy[i], p.sz[i]);
     if (cell != candidates_of) gather_candidates(p, grid, i, candidates), candidates_of = cell;
-    keep_within_range(p, i, candidates, L, skin, found);
+    found.resize(start + candidates.size());
+    found.resize(start + keep_within_range(p, i, candidates.data(), candidates.size(), L, skin, found.data() + start));
     // Neighbours in id order: the force sum then runs over i's contacts in an
     // order fixed by the ids alone, whenever and with whatever skin the list
     // was built (pairs in the skin add exact zeros).
