@@ -93,6 +93,11 @@ add_test(NAME outputs.EnsembleCompareMatchesTheTables
 add_test(NAME outputs.JammingAgainstPreparationRate
          COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_jamming_vs_preparation.py ${CMAKE_SOURCE_DIR})
 
+# tools/rate_independence.py on synthetic runs: pairs from one state (one
+# seed, or a branch and its parent) against pairs from two (seconds).
+add_test(NAME outputs.RateIndependenceTellsOneStateFromTwo
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_rate_independence.py ${CMAKE_SOURCE_DIR})
+
 # A campaign through a real one-node SLURM cluster (started and stopped by the
 # test, as root; tests/slurm/): every array task is signalled before its
 # one-minute limit, requeues itself, and ends bitwise equal to the local pool.
