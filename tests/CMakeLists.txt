@@ -98,6 +98,11 @@ add_test(NAME outputs.JammingAgainstPreparationRate
 add_test(NAME outputs.RateIndependenceTellsOneStateFromTwo
          COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_rate_independence.py ${CMAKE_SOURCE_DIR})
 
+# tools/paper_statements.py on synthetic runs of known K baseline, B onset,
+# events, phi_J shifts and state lines (seconds).
+add_test(NAME outputs.PaperStatementsFromSummariesAndEvents
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_paper_statements.py ${CMAKE_SOURCE_DIR})
+
 # A campaign through a real one-node SLURM cluster (started and stopped by the
 # test, as root; tests/slurm/): every array task is signalled before its
 # one-minute limit, requeues itself, and ends bitwise equal to the local pool.

@@ -44,6 +44,9 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from run_dirs import run_dirs  # noqa: E402 (beside this script)
+
 AGREE = 0.05  # relative pressure difference under which two rows "agree"
 
 
@@ -51,15 +54,11 @@ class RateError(Exception):
     """Input this tool cannot compare (no runs, no two rates of one seed)."""
 
 
-def run_dirs(paths):
-    out = []
-    for d in map(Path, paths):
-        if (d / "series.h5").is_file():
-            out.append(d)
-        elif (d / "runs").is_dir():
-            out += sorted(r for r in (d / "runs").iterdir() if (r / "series.h5").is_file())
-        else:
-            raise RateError(f"{d}: neither a run directory (series.h5) nor a campaign directory (runs/)")
+def runs_of(paths):
+    try:
+        out = run_dirs(paths)
+    except ValueError as e:
+        raise RateError(str(e)) from None
     if not out:
         raise RateError("no runs given")
     return out
@@ -229,7 +228,7 @@ def main(argv=None):
     ap.add_argument("--out", default="rate-independence")
     args = ap.parse_args(argv)
     try:
-        results = analyse([load_run(d) for d in run_dirs(args.dirs)], args.window, args.tolerance, args.p_floor)
+        results = analyse([load_run(d) for d in runs_of(args.dirs)], args.window, args.tolerance, args.p_floor)
     except RateError as e:
         print(f"rate_independence: {e}", file=sys.stderr)
         return 2
