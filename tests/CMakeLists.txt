@@ -103,6 +103,11 @@ add_test(NAME outputs.RateIndependenceTellsOneStateFromTwo
 add_test(NAME outputs.PaperStatementsFromSummariesAndEvents
          COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_paper_statements.py ${CMAKE_SOURCE_DIR})
 
+# tools/event_clusters.py on synthetic events of known spatial clusters,
+# one across a periodic face (seconds).
+add_test(NAME outputs.EventClustersAcrossThePeriodicFaces
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_event_clusters.py ${CMAKE_SOURCE_DIR})
+
 # A campaign through a real one-node SLURM cluster (started and stopped by the
 # test, as root; tests/slurm/): every array task is signalled before its
 # one-minute limit, requeues itself, and ends bitwise equal to the local pool.

@@ -43,7 +43,7 @@ import h5py
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from run_dirs import run_dirs  # noqa: E402 (beside this script)
+from analysis_io import run_dirs, toml_number, write_summaries  # noqa: E402 (beside this script)
 
 
 class StatementError(Exception):
@@ -160,17 +160,9 @@ def main(argv=None):
     for field, label, spec in FIELDS:
         lines.append(f"| {label} | " + " | ".join(cell([r[field] for r in groups[k]], spec) for k in keys) + " |")
     table = "\n".join(lines) + "\n\nMean ± standard error over the runs, each run's value in brackets.\n"
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "summary.md").write_text(table)
-    toml = []
-    for r in runs:
-        toml.append("[[run]]\n" + "".join(
-            f"{k} = \"{v}\"\n" if isinstance(v, str) else (f"{k} = {v:.6g}\n" if np.isfinite(v) else f"{k} = nan\n")
-            for k, v in r.items()))
-    (out / "summary.toml").write_text("\n".join(toml))
-    print(table)
-    print(f"written: {out}/summary.md, summary.toml")
+    toml = ["[[run]]\n" + "".join(f"{k} = \"{v}\"\n" if isinstance(v, str) else f"{k} = {toml_number(v)}\n"
+                                    for k, v in r.items()) for r in runs]
+    write_summaries(args.out, table, "\n".join(toml))
     return 0
 
 

@@ -45,7 +45,7 @@ import h5py
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from run_dirs import run_dirs  # noqa: E402 (beside this script)
+from analysis_io import run_dirs  # noqa: E402 (beside this script)
 
 AGREE = 0.05  # relative pressure difference under which two rows "agree"
 

@@ -1,0 +1,34 @@
+"""What the analysis tools of tools/ read and write: the run directories their arguments name, their summaries."""
+import math
+from pathlib import Path
+
+
+def run_dirs(paths):
+    """Each path's runs: the path itself if it holds series.h5, else a campaign's runs/*/ that do.
+
+    Raises ValueError naming a path that is neither a run nor a campaign directory.
+    """
+    out = []
+    for d in map(Path, paths):
+        if (d / "series.h5").is_file():
+            out.append(d)
+        elif (d / "runs").is_dir():
+            out += sorted(r for r in (d / "runs").iterdir() if (r / "series.h5").is_file())
+        else:
+            raise ValueError(f"{d}: neither a run directory (series.h5) nor a campaign directory (runs/)")
+    return out
+
+
+def toml_number(x):
+    """A float for a TOML file (nan where not finite)."""
+    return f"{x:.6g}" if math.isfinite(x) else "nan"
+
+
+def write_summaries(out, table, toml):
+    """summary.md (the markdown table) and summary.toml into directory `out`, and the table on stdout."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "summary.md").write_text(table)
+    (out / "summary.toml").write_text(toml)
+    print(table)
+    print(f"written: {out}/summary.md, summary.toml")
