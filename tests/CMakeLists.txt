@@ -114,4 +114,5 @@ add_test(NAME outputs.EventClustersAcrossThePeriodicFaces
 add_test(NAME slurm.CampaignArrayRequeuesItselfToTheEnd
          COMMAND ${CMAKE_SOURCE_DIR}/tests/slurm/test-campaign-requeue $<TARGET_FILE:jamdem> ${CMAKE_SOURCE_DIR})
 # COST: start it first, so that the rest of the suite runs beside it.
-set_tests_properties(slurm.CampaignArrayRequeuesItselfToTheEnd PROPERTIES TIMEOUT 900 COST 10000 ${test_environment})
+# TIMEOUT: above the test's own 17-minute limit, which says why it failed.
+set_tests_properties(slurm.CampaignArrayRequeuesItselfToTheEnd PROPERTIES TIMEOUT 1200 COST 10000 ${test_environment})
