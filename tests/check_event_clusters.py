@@ -10,7 +10,9 @@ snapshot per event, the participants moved by 0.5 <d> and the rest by 0.01:
   - a block straddling the periodic face x = 0: one cluster, by the
     minimum image only;
   - two lone participants: no cluster of three;
-  - a truncated event and one before phi_J: left out.
+  - a truncated event and one before phi_J: left out;
+
+and a third run without summary.toml, which --finished leaves out.
 
 So at participant fractions 1-10% two events in three are one cluster and
 the mean is 4/3 clusters; below 1%, no cluster. A directory without runs
@@ -47,7 +49,7 @@ EVENTS = [  # (participants, phi_start, truncated)
 ]
 
 
-def write_run(d):
+def write_run(d, summary=True):
     (d / "snapshots").mkdir(parents=True)
     with h5py.File(d / "series.h5", "w") as f:
         f.attrs["profile"] = b"[scene]\nmean_diameter = 1.0\n\n[events]\ndisplacement = 0.1\n"
@@ -66,7 +68,8 @@ def write_run(d):
         with h5py.File(d / "snapshots" / f"snapshot-{k:06d}.h5", "w") as s:
             s["position"], s["diameter"], s["nonaffine_displacement"] = GRID, np.ones(len(GRID)), u
             s.attrs["box_length"] = float(L)
-    (d / "summary.toml").write_text("[jamming]\nphi_J = 0.64\n")
+    if summary:
+        (d / "summary.toml").write_text("[jamming]\nphi_J = 0.64\n")
 
 
 def main(source):
@@ -75,7 +78,8 @@ def main(source):
         tmp = Path(tmp)
         for seed in (1, 2):
             write_run(tmp / "camp" / "runs" / f"seed-{seed}")
-        r = subprocess.run([sys.executable, tool, tmp / "camp", "--bootstrap", "50", "--out", tmp / "out"],
+        write_run(tmp / "camp" / "runs" / "seed-3", summary=False)  # still running: --finished leaves it out
+        r = subprocess.run([sys.executable, tool, tmp / "camp", "--finished", "--bootstrap", "50", "--out", tmp / "out"],
                            capture_output=True, text=True)
         assert r.returncode == 0, r.stderr
         group = tomllib.loads((tmp / "out" / "summary.toml").read_text())["group"]

@@ -94,6 +94,9 @@ def main(source):
         assert not select("A", "C", "same"), "a branch of B shares no state with A"
         assert len(select("B", "C", "other")) == 2  # B seeds 2 and 3 against the branch
 
+        r = subprocess.run([sys.executable, tool, tmp / "camp", "--finished"], capture_output=True, text=True)
+        assert r.returncode == 2 and "no runs given" in r.stderr, r.stderr  # none has a summary.toml
+
         (tmp / "empty").mkdir()
         r = subprocess.run([sys.executable, tool, tmp / "empty"], capture_output=True, text=True)
         assert r.returncode == 2 and "neither a run directory" in r.stderr, r.stderr

@@ -19,6 +19,11 @@ def run_dirs(paths):
     return out
 
 
+def finished(dirs):
+    """The runs among `dirs` that have finished (RUN/summary.toml, written at a run's end)."""
+    return [d for d in dirs if (Path(d) / "summary.toml").is_file()]
+
+
 def toml_number(x):
     """A float for a TOML file (nan where not finite)."""
     return f"{x:.6g}" if math.isfinite(x) else "nan"

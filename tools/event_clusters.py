@@ -2,9 +2,10 @@
 """Are large events one rearrangement, or several small ones at once? Events split into spatial clusters.
 
     tools/event_clusters.py DIR [DIR ...] [--link 1.5] [--min-cluster 3] [--min-participants 2]
-                            [--bootstrap 2000] [--seed 1] [--out DIR]
+                            [--bootstrap 2000] [--seed 1] [--finished] [--out DIR]
 
-Each DIR is a run or a campaign directory (its runs/*/), read-only. For
+Each DIR is a run or a campaign directory (its runs/*/), read-only (with
+--finished only the runs that have finished: a summary.toml). For
 every catalogued event of a run that kept its snapshots (the first leg,
 from phi_J on, not truncated, with at least --min-participants
 participants), the participants are the particles whose non-affine
@@ -37,7 +38,7 @@ import h5py
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from analysis_io import run_dirs, toml_number, write_summaries  # noqa: E402 (beside this script)
+from analysis_io import finished, run_dirs, toml_number, write_summaries  # noqa: E402 (beside this script)
 
 CLASSES = ((0.0, 0.01, "< 1%"), (0.01, 0.1, "1-10%"), (0.1, 1.01, "> 10%"))
 NULL_DRAWS = 20
@@ -158,11 +159,13 @@ def main(argv=None):
     ap.add_argument("--min-participants", type=int, default=2)
     ap.add_argument("--bootstrap", type=int, default=2000)
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--finished", action="store_true",
+                    help="only the runs that have finished (with a summary.toml), not those still running")
     ap.add_argument("--out", default="event-clusters")
     args = ap.parse_args(argv)
     rng = np.random.default_rng(args.seed)
     try:
-        dirs = run_dirs(args.dirs)
+        dirs = finished(run_dirs(args.dirs)) if args.finished else run_dirs(args.dirs)
     except ValueError as e:
         print(f"event_clusters: {e}", file=sys.stderr)
         return 2

@@ -43,7 +43,7 @@ import h5py
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from analysis_io import run_dirs, toml_number, write_summaries  # noqa: E402 (beside this script)
+from analysis_io import finished, run_dirs, toml_number, write_summaries  # noqa: E402 (beside this script)
 
 
 class StatementError(Exception):
@@ -52,12 +52,12 @@ class StatementError(Exception):
 
 def finished_runs(paths):
     try:
-        finished = [d for d in run_dirs(paths) if (d / "summary.toml").is_file()]
+        done = finished(run_dirs(paths))
     except ValueError as e:
         raise StatementError(str(e)) from None
-    if not finished:
+    if not done:
         raise StatementError("no finished run (a run directory with summary.toml) among " + " ".join(map(str, paths)))
-    return finished
+    return done
 
 
 def text(v):

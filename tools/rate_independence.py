@@ -2,10 +2,11 @@
 """Is the compression rate-independent? The same state compressed at two rates, against two states.
 
     tools/rate_independence.py DIR [DIR ...] [--window LO HI] [--tolerance 5e-5]
-                               [--p-floor 1e-4] [--out DIR]
+                               [--p-floor 1e-4] [--finished] [--out DIR]
 
 Each DIR is a run directory (with series.h5) or a campaign directory (its
-runs/*/series.h5); read-only, also while they run. Runs are keyed by N
+runs/*/series.h5); read-only, also while they run (--finished: only the
+runs with a summary.toml, written at a run's end). Runs are keyed by N
 (root attribute particles), seed (seed) and rate (rate_label, ordered by the
 attribute rate). Two runs at two rates start from the same state when they
 share N and seed and neither is a branch (the same preparation: pass only
@@ -45,7 +46,7 @@ import h5py
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from analysis_io import run_dirs  # noqa: E402 (beside this script)
+from analysis_io import finished, run_dirs  # noqa: E402 (beside this script)
 
 AGREE = 0.05  # relative pressure difference under which two rows "agree"
 
@@ -54,9 +55,9 @@ class RateError(Exception):
     """Input this tool cannot compare (no runs, no two rates of one seed)."""
 
 
-def runs_of(paths):
+def runs_of(paths, only_finished):
     try:
-        out = run_dirs(paths)
+        out = finished(run_dirs(paths)) if only_finished else run_dirs(paths)
     except ValueError as e:
         raise RateError(str(e)) from None
     if not out:
@@ -225,10 +226,12 @@ def main(argv=None):
     ap.add_argument("--window", nargs=2, type=float, default=(0.0, 1.0), metavar=("LO", "HI"))
     ap.add_argument("--tolerance", type=float, default=5e-5, help="events within this phi match (default 5e-5)")
     ap.add_argument("--p-floor", type=float, default=1e-4, help="jammed where p <d>/k_n exceeds this (default 1e-4)")
+    ap.add_argument("--finished", action="store_true",
+                    help="only the runs that have finished (with a summary.toml), not those still running")
     ap.add_argument("--out", default="rate-independence")
     args = ap.parse_args(argv)
     try:
-        results = analyse([load_run(d) for d in runs_of(args.dirs)], args.window, args.tolerance, args.p_floor)
+        results = analyse([load_run(d) for d in runs_of(args.dirs, args.finished)], args.window, args.tolerance, args.p_floor)
     except RateError as e:
         print(f"rate_independence: {e}", file=sys.stderr)
         return 2
