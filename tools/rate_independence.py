@@ -177,7 +177,7 @@ def report(results, tolerance):
                              f"| {fmt(p['dC'])} | {fmt(p['agree'], 2)} "
                              f"| {fmt(p['matched'], 2)} ({p['events_slow']} / {p['events_fast']}) |")
             if pairs:
-                lines.append(f"| {r['N']} | {r['fast']}/{r['slow']} | **{kind} state, median** | {len(pairs)} pairs | "
+                lines.append(f"| {r['N']} | {r['fast']}/{r['slow']} | **{kind} state, median** | {len(pairs)} pair{'s' * (len(pairs) != 1)} | "
                              f"| **{fmt(median(pairs, 'dp'))}** | **{fmt(median(pairs, 'dC'))}** "
                              f"| **{fmt(median(pairs, 'agree'), 2)}** | **{fmt(median(pairs, 'matched'), 2)}** |")
     lines.append(f"\ndp, dC: medians over the jammed rows; agree: share of rows with dp < {AGREE:g}; "
