@@ -3,9 +3,10 @@ import math
 from pathlib import Path
 
 
-def run_dirs(paths):
+def run_dirs(paths, only_finished=False):
     """Each path's runs: the path itself if it holds series.h5, else a campaign's runs/*/ that do.
 
+    With only_finished, only the runs that have finished (RUN/summary.toml, written at a run's end).
     Raises ValueError naming a path that is neither a run nor a campaign directory.
     """
     out = []
@@ -16,12 +17,17 @@ def run_dirs(paths):
             out += sorted(r for r in (d / "runs").iterdir() if (r / "series.h5").is_file())
         else:
             raise ValueError(f"{d}: neither a run directory (series.h5) nor a campaign directory (runs/)")
-    return out
+    return [d for d in out if (d / "summary.toml").is_file()] if only_finished else out
 
 
-def finished(dirs):
-    """The runs among `dirs` that have finished (RUN/summary.toml, written at a run's end)."""
-    return [d for d in dirs if (Path(d) / "summary.toml").is_file()]
+def text(value):
+    """A string attribute of series.h5 (h5py gives bytes)."""
+    return value.decode() if isinstance(value, bytes) else str(value)
+
+
+def rate_group(attrs):
+    """A run's rate label from its series.h5 attributes, AQS for a quasi-static run."""
+    return "AQS" if text(attrs.get("driving", "strain")) == "quasistatic" else text(attrs["rate_label"])
 
 
 def toml_number(x):

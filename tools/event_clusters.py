@@ -38,7 +38,7 @@ import h5py
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from analysis_io import finished, run_dirs, toml_number, write_summaries  # noqa: E402 (beside this script)
+from analysis_io import rate_group, run_dirs, text, toml_number, write_summaries  # noqa: E402 (beside this script)
 
 CLASSES = ((0.0, 0.01, "< 1%"), (0.01, 0.1, "1-10%"), (0.1, 1.01, "> 10%"))
 NULL_DRAWS = 20
@@ -46,10 +46,6 @@ NULL_DRAWS = 20
 
 class ClusterError(Exception):
     """Input the tool cannot say anything about."""
-
-
-def text(v):
-    return v.decode() if isinstance(v, bytes) else str(v)
 
 
 def clusters(position, diameter, L, link, smallest):
@@ -88,8 +84,7 @@ def run_events(d, link, smallest, min_participants, rng):
         a = f.attrs
         profile = tomllib.loads(text(a["profile"]))
         threshold = profile["events"]["displacement"] * profile["scene"]["mean_diameter"]
-        key = ("AQS" if text(a.get("driving", "strain")) == "quasistatic" else text(a["rate_label"]),
-               int(a["particles"]))
+        key = (rate_group(a), int(a["particles"]))
         if "events" not in f or "snapshot_after" not in f["events"] or len(f["events"]["phi_start"]) == 0:
             return key, []
         e = {k: f["events"][k][:] for k in ("phi_start", "truncated", "leg", "participants",
@@ -165,7 +160,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     rng = np.random.default_rng(args.seed)
     try:
-        dirs = finished(run_dirs(args.dirs)) if args.finished else run_dirs(args.dirs)
+        dirs = run_dirs(args.dirs, args.finished)
     except ValueError as e:
         print(f"event_clusters: {e}", file=sys.stderr)
         return 2

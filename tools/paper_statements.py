@@ -43,7 +43,7 @@ import h5py
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from analysis_io import finished, run_dirs, toml_number, write_summaries  # noqa: E402 (beside this script)
+from analysis_io import rate_group, run_dirs, toml_number, write_summaries  # noqa: E402 (beside this script)
 
 
 class StatementError(Exception):
@@ -52,16 +52,12 @@ class StatementError(Exception):
 
 def finished_runs(paths):
     try:
-        done = finished(run_dirs(paths))
+        done = run_dirs(paths, only_finished=True)
     except ValueError as e:
         raise StatementError(str(e)) from None
     if not done:
         raise StatementError("no finished run (a run directory with summary.toml) among " + " ".join(map(str, paths)))
     return done
-
-
-def text(v):
-    return v.decode() if isinstance(v, bytes) else str(v)
 
 
 def share(mask):
@@ -77,8 +73,7 @@ def statements(d, min_rows):
         leg0 = s["leg"][0]
         first = s["leg"][:] == leg0
         phi, K = s["phi"][:][first], s["energy_ratio"][:][first]
-        quasistatic = text(a.get("driving", "strain")) == "quasistatic"
-        out = {"rate": "AQS" if quasistatic else text(a["rate_label"]), "N": int(a["particles"]), "run": d.name}
+        out = {"rate": rate_group(a), "N": int(a["particles"]), "run": d.name}
         ev = {}
         if "events" in f and len(f["events"]["phi_start"]):
             e = f["events"]

@@ -46,7 +46,7 @@ import h5py
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from analysis_io import finished, run_dirs  # noqa: E402 (beside this script)
+from analysis_io import run_dirs, text  # noqa: E402 (beside this script)
 
 AGREE = 0.05  # relative pressure difference under which two rows "agree"
 
@@ -57,16 +57,12 @@ class RateError(Exception):
 
 def runs_of(paths, only_finished):
     try:
-        out = finished(run_dirs(paths)) if only_finished else run_dirs(paths)
+        out = run_dirs(paths, only_finished)
     except ValueError as e:
         raise RateError(str(e)) from None
     if not out:
         raise RateError("no runs given")
     return out
-
-
-def text(value):
-    return value.decode() if isinstance(value, bytes) else str(value)
 
 
 def load_run(d):
