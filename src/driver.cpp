@@ -41,7 +41,6 @@ class Driver::Impl {
         snapshots_(run.path(), st.snapshots.count), dt_(phase_dt(profile, st.phase)), solid_(solid_volume(st.particles)),
         diameter_by_id_(diameters_of(st.particles)),
         adapt_threads_(options.adapt_threads), tuner_(omp_get_max_threads()) {
-    total_steps_ = protocol_steps(profile);
     if (profile.protocol.quasistatic()) minimiser_ = std::make_unique<Minimiser>(profile, st);
     time_passes_ = options.time_passes;
     engine_.time_passes(time_passes_);
@@ -507,7 +506,7 @@ class Driver::Impl {
     s.step = st_.step;
     // A pressure leg that ended before its phi_limit leaves the planned
     // total too high: a finished run says 100%.
-    s.total_steps = st_.phase == Phase::Done ? st_.step : total_steps_;
+    s.total_steps = st_.phase == Phase::Done ? st_.step : planned_steps(profile_, st_, phi());
     // Quasi-static legs: their FIRE iterations so far over the share of
     // their travel in phi done (the planned total is only an estimate).
     if (minimiser_ && st_.phase == Phase::Compression) {
@@ -551,7 +550,6 @@ class Driver::Impl {
   // Fixed after the preparation (growth scales the box in the engine's
   // units, not the diameters): the event detector's contact sets use them.
   const std::vector<double> diameter_by_id_;
-  std::int64_t total_steps_ = 0;
   Sample last_{};
   bool adapt_threads_;
   ThreadTuner tuner_;

@@ -38,12 +38,9 @@ std::vector<PhasePlan> phase_plan(const Profile& p) {
   };
 }
 
-std::int64_t protocol_steps(const Profile& profile) {
+std::int64_t legs_steps(const Profile& profile, std::int64_t first, double phi) {
   std::int64_t steps = 0;
-  for (const PhasePlan& ph : phase_plan(profile))
-    if (ph.phase != Phase::Compression) steps += ph.steps;
-  double phi = profile.protocol.phi_start;
-  for (std::size_t k = 0; k < profile.protocol.legs.size(); ++k) {
+  for (std::size_t k = static_cast<std::size_t>(first); k < profile.protocol.legs.size(); ++k) {
     const Leg& leg = profile.protocol.legs[k];
     // A quasi-static leg's steps are FIRE iterations, known only as they
     // come: counted at kQuasistaticIterationsEstimate a strain step.
@@ -51,9 +48,24 @@ std::int64_t protocol_steps(const Profile& profile) {
                  ? static_cast<std::int64_t>(std::ceil(std::abs(leg.phi - phi) / profile.quasistatic.step_phi)) *
                        kQuasistaticIterationsEstimate
                  : leg_plan(profile, static_cast<std::int64_t>(k), phi).steps;
-    if (profile.protocol.legs[k].kind != Leg::Kind::Hold) phi = profile.protocol.legs[k].phi;
+    if (leg.kind != Leg::Kind::Hold) phi = leg.phi;
   }
   return steps;
+}
+
+std::int64_t protocol_steps(const Profile& profile) {
+  std::int64_t steps = 0;
+  for (const PhasePlan& ph : phase_plan(profile))
+    if (ph.phase != Phase::Compression) steps += ph.steps;
+  return steps + legs_steps(profile, 0, profile.protocol.phi_start);
+}
+
+std::int64_t planned_steps(const Profile& profile, const State& st, double phi) {
+  // (a quasi-static leg's plan is "until the target": estimated as before)
+  if (st.phase != Phase::Compression || profile.protocol.quasistatic()) return protocol_steps(profile);
+  const Leg& leg = profile.protocol.legs[static_cast<std::size_t>(st.leg)];
+  return st.phase_start_step + st.phase_steps +
+         legs_steps(profile, st.leg + 1, leg.kind == Leg::Kind::Hold ? phi : leg.phi);
 }
 
 }  // namespace jamdem

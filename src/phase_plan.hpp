@@ -45,4 +45,14 @@ PhasePlan leg_plan(const Profile& p, std::int64_t leg, double phi);
 inline constexpr std::int64_t kQuasistaticIterationsEstimate = 1000;
 std::int64_t protocol_steps(const Profile& profile);
 
+// Steps of the legs from `first` on, the first of them begun at `phi` (as
+// protocol_steps counts them).
+std::int64_t legs_steps(const Profile& profile, std::int64_t first, double phi);
+
+// The steps a run in state `st`, at volume fraction `phi`, will have taken
+// at its end: protocol_steps before the legs; in them, the leg under way's
+// plan and the later legs' from its end, so that a branch's legs count
+// from the branch point, not from phi_start.
+std::int64_t planned_steps(const Profile& profile, const State& st, double phi);
+
 }  // namespace jamdem

@@ -7,11 +7,13 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <fstream>
 #include <tuple>
 
 #include "src/branch.hpp"
 #include "src/checkpoint.hpp"
 #include "src/h5.hpp"
+#include "src/phase_plan.hpp"
 #include "src/run.hpp"
 #include "src/run_directory.hpp"
 #include "src/snapshots.hpp"
@@ -99,7 +101,13 @@ TEST_F(Branching, AtAnotherRateANewCompressionStartsAtTheBranchPointAndSaysWhere
   // The parent ends within a step of its fast compression past phi_end
   // (where the fast compression overshot phi_start, the rest follows).
   EXPECT_NEAR(phi, 0.665, 1e-2 * onward.dt() * 0.665);
+  // Its progress counts its own steps from the branch point on, not the
+  // profile's from phi_start (which the parent took at another rate).
+  const std::int64_t own = steps_between(phi, 0.675, -1e-3, onward.dt());
+  EXPECT_EQ(planned_steps(onward, b.state, phi), step + own);
+  EXPECT_GT(std::abs(protocol_steps(onward) - (step + own)), own / 10);  // the planned total it had said
   start_branch(onward, std::move(b), dir / "faster", false);
+  EXPECT_EQ(read_checkpoint(list_checkpoints(dir / "faster").front(), onward.resolved).step, step + own);
   const auto s = read_datasets(dir / "faster" / "series.h5");
   const std::vector<double> p = doubles(s.at("phi")), t = doubles(s.at("time"));
   ASSERT_GT(p.size(), 10u);
@@ -119,7 +127,9 @@ TEST_F(Branching, AtAnotherRateANewCompressionStartsAtTheBranchPointAndSaysWhere
   const Profile further = parse_profile(kParent, "<child>", {"protocol.rate=-1e-3", "protocol.phi_end=0.68"});
   Branch again = load_branch(parse_branch_point((dir / "faster").string()), further);
   EXPECT_TRUE(again.continues_clock);
+  const std::int64_t planned = planned_steps(further, again.state, again.phi);
   start_branch(further, std::move(again), dir / "further", false);
+  EXPECT_EQ(read_checkpoint(list_checkpoints(dir / "further").front(), further.resolved).step, planned);
   const std::vector<double> q = doubles(read_datasets(dir / "further" / "series.h5").at("phi"));
   EXPECT_NEAR(q.back(), 0.68, 2e-3 * further.dt() * 0.68);
 }
