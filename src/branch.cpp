@@ -4,6 +4,7 @@
 #include <cmath>
 #include <fstream>
 #include <sstream>
+#include <toml++/toml.h>
 
 #include "src/checkpoint.hpp"
 #include "src/format.hpp"
@@ -54,6 +55,20 @@ std::string parent_profile_text(const BranchPoint& at) {
   s << in.rdbuf();
   if (!in) throw BranchError("--from " + at.run.string() + ": it holds no profile.toml, so it is not a jamdem run");
   return s.str();
+}
+
+std::string inherited_profile_text(const BranchPoint& at) {
+  const std::string text = parent_profile_text(at);
+  toml::table t;
+  try {
+    t = toml::parse(text);
+  } catch (const toml::parse_error&) {
+    return text;  // parse_profile names the problem
+  }
+  if (toml::table* numerics = t["numerics"].as_table()) numerics->erase("skin");
+  std::ostringstream out;
+  out << t;
+  return out.str();
 }
 
 

@@ -48,8 +48,11 @@ BranchPoint parse_branch_point(const std::string& spec);
 // The snapshot of `run` whose phi is nearest `phi` (RUN:phi=X).
 std::int64_t snapshot_nearest(const std::filesystem::path& run, double phi);
 
-// RUN/profile.toml, the profile a branch inherits when it names none.
+// RUN/profile.toml, as recorded (its checkpoints are bound to it).
 std::string parent_profile_text(const BranchPoint& at);
+// The profile a branch inherits when it names none: RUN's, less its skin,
+// which the branch derives anew for its own rate (no bit depends on it).
+std::string inherited_profile_text(const BranchPoint& at);
 
 // The checkpoint `at` names, read and verified (also what `jamdem export` writes out).
 Loaded read_branch_point(const BranchPoint& at);

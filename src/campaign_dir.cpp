@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <fstream>
+#include <iostream>
 #include <map>
 #include <set>
 #include <sstream>
@@ -102,6 +103,7 @@ Campaign open_campaign(const Plan& plan, const fs::path& dir, bool add) {
   Campaign c = fresh ? wanted : read_campaign(dir);
   if (!fresh) {
     std::string changed, missing, added;
+    std::vector<const CampaignRun*> retuned;  // the plan changes only their skin
     std::set<std::string> planned;
     for (const CampaignRun& r : wanted.runs) planned.insert(r.name);
     for (const CampaignRun& r : c.runs)
@@ -115,10 +117,15 @@ Campaign open_campaign(const Plan& plan, const fs::path& dir, bool add) {
       // The stored profile under today's defaults: a key added to jamdem
       // since the campaign began changes no run.
       const std::string stored = parse_profile(it->profile, it->name).resolved;
-      if (stored != w.profile) {
-        const std::string keys = profile_differences(stored, w.profile);
-        changed += "\n  " + w.name + ": " + (keys.empty() ? "the profile text" : keys);
+      if (stored == w.profile) continue;
+      // A new skin changes no bit: every run takes it, a started one from
+      // its next sitting (the task resumes it at the campaign's skin).
+      if (profile_differences(stored, w.profile, {}, true).empty() && !profile_differences(stored, w.profile).empty()) {
+        retuned.push_back(&w);
+        continue;
       }
+      const std::string keys = profile_differences(stored, w.profile);
+      changed += "\n  " + w.name + ": " + (keys.empty() ? "the profile text" : keys);
     }
     const std::string fix = "; nothing was changed. Keep the plan as it was, or start the new plan in another --out";
     if (!changed.empty() || !missing.empty())
@@ -128,6 +135,14 @@ Campaign open_campaign(const Plan& plan, const fs::path& dir, bool add) {
     if (!added.empty() && !add)
       throw CampaignError("the plan '" + plan.source + "' adds runs to the campaign in '" + dir.string() + "':" +
                           added + "\npass --add to add them (the runs there stay as they are)" + fix);
+    for (const CampaignRun* w : retuned) {
+      CampaignRun& r = *std::find_if(c.runs.begin(), c.runs.end(), [&](const CampaignRun& x) { return x.name == w->name; });
+      write_durably(dir / "profiles" / (r.name + ".toml"), w->profile);
+      r.profile = w->profile;
+    }
+    if (!retuned.empty())
+      std::cout << "campaign: the plan changes only " << result_neutral_key() << " of " << retuned.size()
+                << " runs, which no result depends on: they take the plan's, a started one from its next sitting\n";
     if (added.empty()) return c;
     for (const CampaignRun& w : wanted.runs)
       if (std::none_of(c.runs.begin(), c.runs.end(), [&](const CampaignRun& r) { return r.name == w.name; }))

@@ -63,7 +63,8 @@ int run_task(const Campaign& c, const CampaignRun& r) {
     const RunOptions options{false};  // the campaign fixes the threads: no adapting
     RunResult result;
     if (!list_checkpoints(run).empty()) {
-      result = resume_run(run, options);
+      // at the campaign's skin, which a plan may change (src/campaign_dir.hpp)
+      result = resume_run(run, options, parse_profile(r.profile, r.name).numerics.skin);
     } else {
       // Nothing to resume: a run killed before its first checkpoint starts again.
       std::error_code ec;

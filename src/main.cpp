@@ -53,6 +53,9 @@ int main(int argc, char** argv) {
   resume->add_option("run", run_dir, "run directory")->required();
   resume->add_option("--threads", threads, "OpenMP threads (any number: the answers do not change)")
       ->check(CLI::PositiveNumber);
+  std::optional<double> skin;
+  resume->add_option("--skin", skin,
+                     "neighbour skin for this sitting, in <d> (the answers do not change; default: the profile's)");
 
   CLI::App* status = app.add_subcommand("status", "show where a run stands");
   status->add_option("run", run_dir, "run directory")->required();
@@ -124,14 +127,14 @@ int main(int argc, char** argv) {
     // Without a fixed thread count the run adapts it to a shared machine.
     const jamdem::RunOptions options{threads == 0 && std::getenv("OMP_NUM_THREADS") == nullptr};
     if (*resume) {
-      jamdem::resume_run(run_dir, options);
+      jamdem::resume_run(run_dir, options, skin);
       return 0;
     }
     if (!from.empty()) {
       const jamdem::BranchPoint at = jamdem::parse_branch_point(from);
       const jamdem::Profile profile =
           profile_path.empty()
-              ? jamdem::parse_profile(jamdem::parent_profile_text(at), (at.run / "profile.toml").string(), overrides)
+              ? jamdem::parse_profile(jamdem::inherited_profile_text(at), (at.run / "profile.toml").string(), overrides)
               : jamdem::load_profile(profile_path, overrides);
       jamdem::Branch branch = jamdem::load_branch(at, profile);
       if (out.empty())

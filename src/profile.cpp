@@ -1,6 +1,7 @@
 #include "src/profile.hpp"
 
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -58,7 +59,9 @@ const Key kKeys[] = {
      "time step as a fraction of t_c of the two smallest spheres (the speed-accuracy ensembles' choice; the paper's is 0.02)"},
     {"numerics.prepare_dt_over_tc", Kind::Real, "",
      "time step of the preparation (mix, fast compression, relax) as a fraction of t_c (default: dt_over_tc)"},
-    {"numerics.skin", Kind::Real, "0.1", "neighbour-list skin, in units of <d>"},
+    {"numerics.skin", Kind::Real, "",
+     "neighbour-list skin, in units of <d>; changes no result, only the speed (default: what measured fastest at "
+     "the fastest leg's rate: 0.1 at S and XS, 0.05 at XXS, 0.03 slower; 0.1 for quasi-static driving)"},
     {"numerics.force_dt", Kind::Boolean, "false", "allow dt beyond the stability limit (0.184 t_c)"},
     {"output.every_phi", Kind::Real, "1e-4", "time-series row every this change of phi"},
     {"output.flush_every_s", Kind::Real, "10.0", "flush the series to disk at least this often (wall s)"},
@@ -216,6 +219,18 @@ struct Checker {
     if (!ok) throw ProfileError(source + ": '" + path + "' " + what);
   }
 };
+
+// The skin that ran fastest at each rate (bench/README.md, step 8). A
+// thicker skin means longer lists, a thinner one more rebuilds; at slow
+// rates the particles barely move between rebuilds, so thin lists pay.
+// The fastest leg decides: it is the one a thin skin would slow down most.
+double default_skin(const Protocol& pr, double time_unit) {
+  if (pr.driving == "quasistatic") return 0.1;  // FIRE's moves are not a rate's; not measured thinner
+  double fastest = 0;
+  for (const Leg& l : pr.legs) fastest = std::max(fastest, l.rate);
+  const double label = fastest * time_unit / 0.4;  // in the rate labels' units: S is 1.05e-4
+  return label > 3e-6 ? 0.1 : label > 3e-7 ? 0.05 : 0.03;
+}
 
 }  // namespace
 
@@ -395,8 +410,13 @@ Profile parse_profile(const std::string& text, const std::string& source,
                          "the stability limit %g; use a smaller value or set numerics.force_dt = true",
                          nu.dt_over_tc, 1 / dt_there, phi_min, kStableDtOverTc));
   }
-  nu.skin = number(t, "numerics.skin");
-  check.require(nu.skin > 0 && nu.skin < 1, "numerics.skin", "must lie between 0 and 1 (units of <d>)");
+  if (t.at_path("numerics.skin")) {
+    nu.skin = number(t, "numerics.skin");
+    check.require(nu.skin > 0 && nu.skin < 1, "numerics.skin", "must lie between 0 and 1 (units of <d>)");
+  } else {
+    nu.skin = default_skin(pr, tu);
+    t["numerics"].as_table()->insert("skin", nu.skin);
+  }
 
   Output& o = p.output;
   o.every_phi = number(t, "output.every_phi");
@@ -484,13 +504,20 @@ std::map<std::string, std::string> profile_values(const std::string& resolved) {
       for (const auto& [key, value] : *sec) {
         std::ostringstream v;
         value.visit([&](const auto& x) { v << x; });
+        // a real as its shortest exact text (0.1, not 0.10000000000000001)
+        if (const auto real = value.value_exact<double>()) {
+          char text[32];
+          v.str(std::string(text, std::to_chars(text, text + sizeof text, *real).ptr));
+        }
         out[std::string(section.str()) + "." + std::string(key.str())] = v.str();
       }
   return out;
 }
 
+const char* result_neutral_key() { return "numerics.skin"; }
+
 std::string profile_differences(const std::string& before, const std::string& after,
-                                const std::vector<std::string>& sections) {
+                                const std::vector<std::string>& sections, bool skip_result_neutral) {
   const auto a = profile_values(before), b = profile_values(after);
   std::string out;
   for (const auto& [key_, value] : b) {
@@ -498,6 +525,7 @@ std::string profile_differences(const std::string& before, const std::string& af
     const bool wanted = sections.empty() || std::any_of(sections.begin(), sections.end(), [&](const std::string& s) {
                           return key.rfind(s + ".", 0) == 0;
                         });
+    if (skip_result_neutral && key == result_neutral_key()) continue;
     const auto it = a.find(key);
     if (wanted && (it == a.end() || it->second != value))
       out += (out.empty() ? "" : ", ") + key + " " + (it == a.end() ? "?" : it->second) + " -> " + value;

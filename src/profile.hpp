@@ -121,9 +121,16 @@ std::map<std::string, std::string> profile_values(const std::string& resolved);
 
 // The keys whose values differ from `before` to `after` (resolved profiles),
 // as "key old -> new, ..." ("?" for a key `before` lacks); only keys of
-// `sections` ("scene", ...) when given; empty when none differ.
+// `sections` ("scene", ...) when given, and without the result-neutral ones
+// when `skip_result_neutral`; empty when none differ.
 std::string profile_differences(const std::string& before, const std::string& after,
-                                const std::vector<std::string>& sections = {});
+                                const std::vector<std::string>& sections = {}, bool skip_result_neutral = false);
+
+// The key no result depends on, bit for bit: the neighbour skin (it sets
+// only when lists are rebuilt and how many pairs they hold;
+// tests/test_determinism.cpp holds the bits equal across skins). A campaign
+// lets its runs not yet started take a new value.
+const char* result_neutral_key();
 
 // Markdown table of every key (for the README).
 std::string profile_reference();

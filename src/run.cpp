@@ -192,7 +192,9 @@ RunResult time_compression(const Profile& profile, State st, const fs::path& out
   return driver.run();
 }
 
-RunResult resume_run(const fs::path& out, const RunOptions& options) {
+RunResult resume_run(const fs::path& out, const RunOptions& options, std::optional<double> skin) {
+  if (skin && !(*skin > 0 && *skin < 1))
+    throw ProfileError("--skin " + format("%g", *skin) + ": the neighbour skin must lie between 0 and 1 (units of <d>)");
   RunDirectory run(out, RunDirectory::Mode::Resume);
   const std::string text = run.read_profile();
   Profile profile = parse_profile(text, (out / "profile.toml").string());
@@ -241,6 +243,11 @@ RunResult resume_run(const fs::path& out, const RunOptions& options) {
     return {};
   }
   log_start(run, profile, st, ("resume from " + loaded->file.filename().string()).c_str());
+  if (skin && *skin != profile.numerics.skin) {
+    run.log(format("resume: neighbour skin %g <d> for this sitting, the profile's %g (no result depends on it)", *skin,
+                   profile.numerics.skin));
+    profile.numerics.skin = *skin;
+  }
   if (on_disk.rows > st.series.rows)
     run.log(format("resume: cutting series.h5 back from %lld to %lld rows", static_cast<long long>(on_disk.rows),
                    static_cast<long long>(st.series.rows)));

@@ -7,6 +7,8 @@
 
 #include "src/branch.hpp"
 #include "src/driver.hpp"
+#include <optional>
+
 #include "src/profile.hpp"
 #include "src/state.hpp"
 
@@ -17,7 +19,10 @@ RunResult start_run(const Profile& profile, const std::filesystem::path& out, bo
 // A run that starts from another's checkpoint (src/branch.hpp), into `out`.
 RunResult start_branch(const Profile& profile, Branch from, const std::filesystem::path& out, bool overwrite,
                        const RunOptions& options = {});
-RunResult resume_run(const std::filesystem::path& out, const RunOptions& options = {});
+// `skin`: the neighbour skin of this sitting, in <d>, in place of the
+// profile's (no result depends on it; the profile stays as recorded).
+RunResult resume_run(const std::filesystem::path& out, const RunOptions& options = {},
+                     std::optional<double> skin = std::nullopt);
 
 // RUN's state at `at` as a LAMMPS data file (src/lammps_data.hpp).
 void export_lammps(const BranchPoint& at, const std::filesystem::path& data);

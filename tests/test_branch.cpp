@@ -225,6 +225,10 @@ TEST_F(Branching, BadBranchPointsAreRefusedNamingTheProblem) {
 }
 
 TEST_F(Branching, TheCommandLineInheritsTheParentsProfile) {
+  const auto read_file = [](const fs::path& p) {
+    std::ifstream in(p);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+  };
   const Result r = jamdem("run --from " + parent.string() + " --set protocol.phi_end=0.667 --threads 1 --out " +
                           (dir / "onward").string());
   ASSERT_EQ(r.status, 0) << r.output;
@@ -232,6 +236,18 @@ TEST_F(Branching, TheCommandLineInheritsTheParentsProfile) {
   const State last = read_checkpoint(final_checkpoint, checkpoint_profile(final_checkpoint));
   EXPECT_EQ(last.phase, Phase::Done);
   EXPECT_NE(r.output.find("the parent's compression goes on"), std::string::npos) << r.output;
+  EXPECT_EQ(parse_profile(read_file(dir / "onward" / "profile.toml"), "onward").resolved,
+            parse_profile(kParent, "<branch test>", {"protocol.phi_end=0.667"}).resolved);
+
+  // At a slow rate the branch derives its own skin (the parent's was its
+  // rate's), and keeps one it is given.
+  for (const auto& [set, skin] : {std::pair{"", 0.03}, std::pair{" --set numerics.skin=0.2", 0.2}}) {
+    const fs::path slow = dir / ("slow" + std::to_string(skin));
+    const Result s = jamdem("run --from " + parent.string() + " --set protocol.rate=XXXS --set protocol.phi_end=0.6655" +
+                            set + " --threads 1 --out " + slow.string());
+    ASSERT_EQ(s.status, 0) << s.output;
+    EXPECT_EQ(parse_profile(read_file(slow / "profile.toml"), "slow").numerics.skin, skin);
+  }
 }
 
 }  // namespace

@@ -1,7 +1,8 @@
 // Campaigns end to end: the local pool runs a plan; a task killed with
 // SIGKILL, the pool killed with SIGKILL, or the pool stopped by SIGTERM, and
-// the same command run again, give every run bitwise equal to the same run
-// made on its own with `jamdem run`; a failing run does not stop the others.
+// the same command run again (even with another neighbour skin), give every
+// run bitwise equal to the same run made on its own with `jamdem run`; a
+// failing run does not stop the others.
 #include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
@@ -139,8 +140,12 @@ TEST_F(Campaigns, KilledTaskAndKilledPoolResumeByRerunningBitwise) {
   const Campaign c = read_campaign(out);
   EXPECT_EQ(read_task(c, c.find(kRuns[0])).outcome, "running") << "task " << orphan << " outlived its pool";
 
-  // 3. Rerun to the end.
+  // 3. Rerun to the end, the plan now with a thinner skin (the one key a
+  // plan may change): the killed run resumes at it, and no bit changes.
+  std::ofstream(dir / "plan.toml") << kPlan << "[numerics]\nskin = 0.04\n";
   EXPECT_EQ(wait_for_exit(spawn(JAMDEM_BINARY, pool_args())), 0);
+  EXPECT_NE(read_file(out / "logs" / (std::string(kRuns[0]) + ".log")).find("neighbour skin 0.04 <d> for this sitting"),
+            std::string::npos);
   status = jamdem("campaign status " + out.string() + " --json");
   EXPECT_NE(status.output.find("\"done\" : 4"), std::string::npos) << status.output;
   EXPECT_TRUE(fs::exists(out / "ensemble.toml"));  // a finished campaign analyzes itself

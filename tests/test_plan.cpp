@@ -157,6 +157,29 @@ TEST_F(Plans, AKeyAddedToJamdemSinceTheCampaignBeganChangesNoRun) {
   EXPECT_NE(changed.find("-> 0.01"), std::string::npos) << changed;
 }
 
+// The skin changes no result (tests/test_determinism.cpp): a plan that
+// changes only it continues the campaign, and every run takes the new skin
+// (a started one from its next sitting: tests/test_campaign.cpp). Any other
+// numerics key is a change.
+TEST_F(Plans, ANewSkinIsTakenByEveryRunAndChangesNothingElse) {
+  const fs::path out = dir / "campaign";
+  open_campaign(parse("[axes]\nscene.seed = [1, 2]\n"), out, false);
+  const Plan thin = parse("[axes]\nscene.seed = [1, 2]\n[numerics]\nskin = 0.03\n");
+  const Campaign c = open_campaign(thin, out, false);
+  for (std::size_t k = 0; k < 2; ++k) {
+    EXPECT_EQ(c.runs[k].profile, thin.runs[k].profile.resolved);
+    EXPECT_EQ(read_campaign(out).runs[k].profile, thin.runs[k].profile.resolved);  // stored for its task
+  }
+  EXPECT_NO_THROW(open_campaign(thin, out, false));
+
+  try {
+    open_campaign(parse("[axes]\nscene.seed = [1, 2]\n[numerics]\nskin = 0.03\ndt_over_tc = 0.05\n"), out, false);
+    FAIL() << "a new time step was accepted";
+  } catch (const CampaignError& e) {
+    EXPECT_NE(std::string(e.what()).find("seed-2: numerics.dt_over_tc 0.1 -> 0.05,"), std::string::npos) << e.what();
+  }
+}
+
 TEST_F(Plans, ADirectoryHoldingOtherFilesIsRefused) {
   std::ofstream(dir / "other.txt") << "mine";
   try {

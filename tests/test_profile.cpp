@@ -53,6 +53,26 @@ TEST(Profile, SetOverridesAnyKey) {
   EXPECT_DOUBLE_EQ(q.protocol.rate, 2e-5);  // a number with a sign: decompression
 }
 
+// The default skin follows the fastest leg's rate (what measured fastest,
+// bench/README.md step 8), in the labels' units whatever the time unit; a
+// given skin stands; quasi-static driving keeps 0.1.
+TEST(Profile, TheDefaultSkinThinsWithTheRate) {
+  const auto skin = [](const std::string& text) { return parse_profile(text, "p.toml").numerics.skin; };
+  EXPECT_EQ(skin(""), 0.1);  // S
+  EXPECT_EQ(skin("[protocol]\nrate = \"XS\"\n"), 0.1);
+  EXPECT_EQ(skin("[protocol]\nrate = \"XXS\"\n"), 0.05);
+  EXPECT_EQ(skin("[protocol]\nrate = \"XXXS\"\n"), 0.03);
+  EXPECT_EQ(skin("[protocol]\nrate = \"XXXXS\"\n"), 0.03);
+  EXPECT_EQ(skin("[protocol]\nrate = -1.05e-7\n"), 0.03);  // a number: XXXS at t_u = 0.4
+  EXPECT_EQ(skin("[contact]\nstiffness = 4e5\n[protocol]\nrate = \"XXS\"\n"), 0.05);  // another time unit
+  EXPECT_EQ(skin("[protocol]\nrate = \"XXXS\"\n[numerics]\nskin = 0.2\n"), 0.2);
+  EXPECT_EQ(skin("[protocol]\nrate = \"XXXS\"\ndriving = \"quasistatic\"\n"), 0.1);
+  // cycles: the fastest leg decides
+  EXPECT_EQ(skin("[protocol]\nrate = \"XXXS\"\n[[protocol.legs]]\nphi = 0.66\n"
+                 "[[protocol.legs]]\nphi = 0.62\nrate = \"XS\"\n"), 0.1);
+  EXPECT_NE(parse_profile("[protocol]\nrate = \"XXS\"\n", "p.toml").resolved.find("skin = 0.05"), std::string::npos);
+}
+
 TEST(Profile, ParticleCountFitsTheNeighbourListsIndexWidths) {
   // 32-bit list offsets hold 2^32 - 1 entries: 2^25 particles at the 128
   // entries a particle the profile check allows for (src/profile.cpp).
