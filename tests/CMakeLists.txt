@@ -80,33 +80,32 @@ set_tests_properties(outputs.XdmfAndFigures PROPERTIES ${test_environment})
 add_test(NAME outputs.ParaViewReadsTheSnapshots
          COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_outputs.py $<TARGET_FILE:jamdem> ${CMAKE_SOURCE_DIR} --paraview)
 set_tests_properties(outputs.ParaViewReadsTheSnapshots PROPERTIES SKIP_RETURN_CODE 77 ${test_environment})
+# A check of an analysis tool (tools/, bench/) on synthetic data of known
+# answers, with Debian's Python; no binary needed.
+function(tool_check name script)
+  add_test(NAME outputs.${name} COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/${script} ${CMAKE_SOURCE_DIR})
+endfunction()
 # tools/event_stats.py on synthetic campaigns: Poisson, clustered and regular
 # events give the waiting-strain CV, triggering ratio and centre distances
-# each should (about 20 s; no binary needed).
-add_test(NAME outputs.EventStatsTellPoissonFromClusteredEvents
-         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_event_stats.py ${CMAKE_SOURCE_DIR})
+# each should (about 20 s).
+tool_check(EventStatsTellPoissonFromClusteredEvents check_event_stats.py)
 # bench/ensemble_compare.py's t and KS p values against tables (seconds).
-add_test(NAME outputs.EnsembleCompareMatchesTheTables
-         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_ensemble_compare.py ${CMAKE_SOURCE_DIR})
+tool_check(EnsembleCompareMatchesTheTables check_ensemble_compare.py)
 # tools/jamming_vs_preparation.py on a synthetic campaign of known jamming
-# points (seconds; no binary needed).
-add_test(NAME outputs.JammingAgainstPreparationRate
-         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_jamming_vs_preparation.py ${CMAKE_SOURCE_DIR})
+# points (seconds).
+tool_check(JammingAgainstPreparationRate check_jamming_vs_preparation.py)
 
 # tools/rate_independence.py on synthetic runs: pairs from one state (one
 # seed, or a branch and its parent) against pairs from two (seconds).
-add_test(NAME outputs.RateIndependenceTellsOneStateFromTwo
-         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_rate_independence.py ${CMAKE_SOURCE_DIR})
+tool_check(RateIndependenceTellsOneStateFromTwo check_rate_independence.py)
 
 # tools/paper_statements.py on synthetic runs of known K baseline, B onset,
 # events, phi_J shifts and state lines (seconds).
-add_test(NAME outputs.PaperStatementsFromSummariesAndEvents
-         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_paper_statements.py ${CMAKE_SOURCE_DIR})
+tool_check(PaperStatementsFromSummariesAndEvents check_paper_statements.py)
 
 # tools/event_clusters.py on synthetic events of known spatial clusters,
 # one across a periodic face (seconds).
-add_test(NAME outputs.EventClustersAcrossThePeriodicFaces
-         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_event_clusters.py ${CMAKE_SOURCE_DIR})
+tool_check(EventClustersAcrossThePeriodicFaces check_event_clusters.py)
 
 # A campaign through a real one-node SLURM cluster (started and stopped by the
 # test, as root; tests/slurm/): every array task is signalled before its
