@@ -27,7 +27,14 @@ def load_ensembles(campaign):
     path = Path(campaign) / "ensemble.toml"
     if not path.is_file():
         raise SystemExit(f"error: {path} not found: run `jamdem campaign analyze {campaign}` first")
-    return tomllib.loads(path.read_text())["ensemble"]
+    ensembles = tomllib.loads(path.read_text())["ensemble"]
+    # Fastest rate first, whatever the campaign's order (one that gained
+    # rates with `campaign run --add` lists them last); others as they come.
+    labels = ["S", "XS", "XXS", "XXXS", "XXXXS"]
+    def rate_rank(e):
+        label = e["name"].split("_")[0].removeprefix("rate-")
+        return labels.index(label) if label in labels else len(labels)
+    return sorted(ensembles, key=rate_rank)
 
 
 def mean_band(curves, log):
