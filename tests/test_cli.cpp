@@ -185,6 +185,14 @@ TEST_F(Cli, StatusDescribesARun) {
   EXPECT_NE(jamdem("status " + dir.string()).status, 0);  // not a run directory
 }
 
+TEST_F(Cli, ASkinOutsideZeroToOneOnResumeIsRefusedTouchingNothing) {
+  ASSERT_EQ(jamdem("run " + tiny() + " --out " + (dir / "run").string()).status, 0);
+  const std::string log = read(dir / "run" / "log.txt");
+  refused("resume " + (dir / "run").string() + " --skin 2", "--skin 2: the neighbour skin must lie between 0 and 1");
+  refused("resume " + (dir / "run").string() + " --skin 0", "--skin 0: the neighbour skin must lie between 0 and 1");
+  EXPECT_EQ(read(dir / "run" / "log.txt"), log);
+}
+
 TEST_F(Cli, CampaignSlurmWritesTheArrayAndRefusesWhatItCannotDo) {
   const std::string plan = write("plan.toml", "[plan]\nprofile = \"tiny.toml\"\n[axes]\nscene.seed = [1, 2, 3]\n");
   tiny();
