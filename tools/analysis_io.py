@@ -27,7 +27,7 @@ def text(value):
 
 def rate_group(attrs):
     """A run's rate label from its series.h5 attributes, AQS for a quasi-static run."""
-    return "AQS" if text(attrs.get("driving", "strain")) == "quasistatic" else text(attrs["rate_label"])
+    return "AQS" if text(attrs.get("driving", "strain")) == "quasistatic" else text(attrs.get("rate_label", ""))
 
 
 def toml_number(x):

@@ -44,6 +44,7 @@ from matplotlib.patches import Circle  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import ensemble_plots  # noqa: E402 (beside this script)
+from analysis_io import rate_group, text  # noqa: E402
 
 FIELDS = ("phi", "pressure", "energy_ratio", "affine_energy_ratio",
           "coordination", "coordination_nonrattler", "bulk_modulus")
@@ -53,12 +54,6 @@ SNAPSHOT_FIELDS = ("snapshot_before", "snapshot_after")
 K0_DEFAULT = 4e-7
 REDUCED = r"\,\langle d\rangle/k_n$"  # suffix of the reduced-unit labels
 DUMP_DATA = False  # --dump-data
-
-
-def text_attr(attrs, name):
-    """A string attribute as str ('' if absent); h5py may hand back bytes."""
-    value = attrs.get(name, "")
-    return value.decode() if isinstance(value, bytes) else str(value)
 
 
 def open_series(path):
@@ -81,7 +76,7 @@ def read_table(f, name, fields):
 def displacement_threshold(attrs):
     """The events' participant threshold in length units, from the resolved profile."""
     try:
-        profile = tomllib.loads(text_attr(attrs, "profile"))
+        profile = tomllib.loads(text(attrs.get("profile", "")))
         return profile["events"]["displacement"] * profile["scene"]["mean_diameter"]
     except (tomllib.TOMLDecodeError, KeyError):
         return None
@@ -110,8 +105,7 @@ def load_run(run_dir):
                    K0=float(attrs.get("K0", K0_DEFAULT)))
         name = Path(run_dir).resolve().name
         # a quasi-static run has no rate: it is the rate -> 0 limit
-        rate = "AQS" if text_attr(attrs, "driving") == "quasistatic" else text_attr(attrs, "rate_label")
-        run["label"] = " ".join(filter(None, [name, rate, f"N={int(attrs['particles'])}"]))
+        run["label"] = " ".join(filter(None, [name, rate_group(attrs), f"N={int(attrs['particles'])}"]))
     return run
 
 
