@@ -147,6 +147,7 @@ TEST_F(CycleRun, LegsEndWhereTheScheduleSays) {
                pressure = column(series, "pressure");
   ASSERT_EQ(rows_of(4).second + 1, step.v.size()) << "every leg has rows";
   std::int64_t start = static_cast<std::int64_t>(step[0]);
+  double first_total = 0;
   for (std::int64_t k = 0; k < 4; ++k) {
     const auto [first, last] = rows_of(k);
     // A leg begins at the step after the last one's end, at the volume
@@ -157,6 +158,20 @@ TEST_F(CycleRun, LegsEndWhereTheScheduleSays) {
     const PhasePlan plan = leg_plan(p, k, from);
     EXPECT_EQ(step[first], static_cast<double>(start)) << "leg " << k;
     EXPECT_EQ(step[last], static_cast<double>(start + plan.steps - 1)) << "leg " << k;
+    // The progress line's total, as each leg begins, stays what it was at
+    // the first, to within what the preparation's overshoot of phi_start
+    // moves the later legs' plans (each is planned from the phi the last
+    // one reached; here 269 steps), and near the estimate made before the
+    // preparation. Leaving out a later leg would miss by thousands.
+    State at_leg;
+    at_leg.phase = Phase::Compression;
+    at_leg.leg = k;
+    at_leg.phase_start_step = start;
+    at_leg.phase_steps = plan.steps;
+    const auto total = static_cast<double>(planned_steps(p, at_leg, phi[first]));
+    if (k == 0) first_total = total;
+    EXPECT_NEAR(total, first_total, 0.005 * total) << "leg " << k;
+    EXPECT_NEAR(total, static_cast<double>(protocol_steps(p)), 0.01 * total) << "leg " << k;
     if (p.protocol.legs[k].kind == Leg::Kind::Phi) {
       // It strains the box by ln(target / from), to within one step.
       const double one_step = std::abs(plan.rate) * p.dt();
