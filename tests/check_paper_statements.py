@@ -6,7 +6,9 @@ series.h5 and a summary.toml written here: first jamming at phi 0.64, K
 below K0 from 0.65 on (B defined from phi - phi_J = 0.01), three events of
 1e-3 in phi each from phi_J on (so 5% of the strain after it inside
 events, none merged), two of them with a pressure drop, all three with a C*
-drop; state-line shifts of phi_J +1e-4, -1e-4, +2e-4; stretches of p0 1.0,
+drop; K 1e-8 = 0.7 K_a over the last 0.01 in phi but inside a truncated
+event there, which covers more than half of those rows; state-line shifts
+of phi_J +1e-4, -1e-4, +2e-4; stretches of p0 1.0,
 1.2 and 0.8 after the first (and one too short to count). Left out: an
 event before phi_J, a truncated one, and a run without summary.toml. A
 directory without finished runs is refused with exit status 2.
@@ -28,14 +30,18 @@ def write_run(d, rate, K_baseline, driving="strain", summary=True):
     d.mkdir(parents=True)
     phi = 0.60 + 1e-4 * np.arange(1001)
     K = np.where(phi < 0.64, 10.0, np.where(phi < 0.65 - 1e-9, 1e-3, 1e-8))
+    K_a = np.full(len(phi), 1e-8 / 0.7)
+    in_truncated = (phi >= 0.694 - 1e-9) & (phi <= 0.6995 + 1e-9)
+    K[in_truncated] = 1e-5  # more than half the top rows: counted, they would move the median
     with h5py.File(d / "series.h5", "w") as f:
         f.attrs["rate_label"], f.attrs["particles"], f.attrs["K0"] = rate.encode(), 1000, 4e-7
         f.attrs["driving"] = driving.encode()
         s = f.create_group("series")
         s["phi"], s["energy_ratio"], s["leg"] = phi, K, np.zeros(len(phi), np.int64)
+        s["affine_energy_ratio"] = K_a
         e = f.create_group("events")
-        e["phi_start"] = np.array([0.62, 0.66, 0.67, 0.68, 0.699])
-        e["phi_end"] = e["phi_start"][:] + 1e-3
+        e["phi_start"] = np.array([0.62, 0.66, 0.67, 0.68, 0.694])
+        e["phi_end"] = np.array([0.621, 0.661, 0.671, 0.681, 0.6995])
         e["pressure_before"] = np.array([1.0, 1.0, 1.0, 1.0, 1.0])
         e["pressure_after"] = np.array([0.5, 0.9, 1.1, 0.8, 0.5])
         e["coordination_before"] = np.full(5, 6.5)
@@ -67,7 +73,8 @@ def main(source):
         assert sorted(x["rate"] for x in runs) == ["A", "A", "AQS"], runs
         expected = {"B_from": 0.01, "events": 3, "in_events": 3e-3 / 0.06, "merged": 0, "p_drops": 2 / 3,
                     "C_drops": 1, "phi_J_rises": 2 / 3, "phi_J_shift": 1e-4, "stretches": 3,
-                    "p0_cv": np.std([1.0, 1.2, 0.8]), "p0_last_over_first": 0.8, "K_over_K_a": 0.9}
+                    "p0_cv": np.std([1.0, 1.2, 0.8]), "p0_last_over_first": 0.8, "K_over_K_a": 0.9,
+                    "K_top": 1e-8, "K_top_over_K_a": 0.7}
         for x in runs:
             for k, v in expected.items():
                 assert math.isclose(x[k], v, rel_tol=1e-5, abs_tol=1e-9), (x["run"], k, x[k], v)

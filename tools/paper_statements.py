@@ -9,8 +9,10 @@ Runs are grouped by rate label (AQS for quasi-static runs) and N. Per group, the
 over the runs of each run's value (and the runs' values) of:
 
   K baseline       median K and K/K_a of the elastic rows 1e-2 <= phi - phi_J < 1e-1
-                   (summary.toml [[K_baseline]]); the paper: K about 1e-10 at
-                   XXS and 1e-12 at XXXS, about 20% below K_a, N-independent;
+                   (summary.toml [[K_baseline]]), and of the rows of the last
+                   0.01 in phi outside every event (where K has decayed
+                   furthest); the paper: K about 1e-10 at XXS and 1e-12 at
+                   XXXS, about 20% below K_a, N-independent;
   B defined from   phi - phi_J at the first row after phi_J where K < K0 (the
                    attribute K0), from which on B exists; the paper: much closer
                    to phi_J at XXXS than at XXS;
@@ -73,10 +75,14 @@ def statements(d, min_rows):
         leg0 = s["leg"][0]
         first = s["leg"][:] == leg0
         phi, K = s["phi"][:][first], s["energy_ratio"][:][first]
+        K_a = s["affine_energy_ratio"][:][first] if "affine_energy_ratio" in s else np.full(len(phi), np.nan)
         out = {"rate": rate_group(a), "N": int(a["particles"]), "run": d.name}
         ev = {}
+        quiet = phi >= phi[-1] - 0.01  # the top rows outside every event of the leg, truncated ones too
         if "events" in f and len(f["events"]["phi_start"]):
             e = f["events"]
+            for start, end in zip(e["phi_start"][:][e["leg"][:] == leg0], e["phi_end"][:][e["leg"][:] == leg0]):
+                quiet &= (phi < start) | (phi > end)
             keep = (e["truncated"][:] == 0) & (e["leg"][:] == leg0) & (e["phi_start"][:] >= phi_J)
             ev = {k: e[k][:][keep] for k in ("phi_start", "phi_end", "pressure_before", "pressure_after",
                                              "coordination_before", "coordination_after")}
@@ -84,6 +90,8 @@ def statements(d, min_rows):
     baseline = [b for b in summary.get("K_baseline", []) if b["phi_minus_phi_J_decade"] == -2]
     out["K"] = baseline[0]["median_K"] if baseline else math.nan
     out["K_over_K_a"] = baseline[0]["median_K_over_K_a"] if baseline else math.nan
+    out["K_top"] = float(np.median(K[quiet])) if quiet.any() else math.nan
+    out["K_top_over_K_a"] = float(np.median(K[quiet] / K_a[quiet])) if quiet.any() else math.nan
     after = (phi >= phi_J) & (K < K0)
     out["B_from"] = float(phi[after][0] - phi_J) if after.any() else math.nan
     n = len(ev.get("phi_start", []))
@@ -108,6 +116,7 @@ def statements(d, min_rows):
 
 
 FIELDS = [("K", "K at phi - phi_J in [1e-2, 1e-1)", ".2e"), ("K_over_K_a", "K / K_a there", ".3g"),
+          ("K_top", "K over the last 0.01 in phi, outside events", ".2e"), ("K_top_over_K_a", "K / K_a there", ".3g"),
           ("B_from", "B defined from phi - phi_J", ".2e"), ("events", "events after phi_J", ".0f"),
           ("in_events", "share of the strain after phi_J inside events", ".3f"),
           ("merged", "share of events starting within a row of the previous end", ".3f"),
