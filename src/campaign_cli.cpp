@@ -25,6 +25,8 @@ CampaignCommands::CampaignCommands(CLI::App& app) {
   run_->add_option("--progress", pool_.progress_every_s, "seconds between progress lines (default 10)")
       ->check(CLI::PositiveNumber);
   run_->add_flag("--add", add_, "add the plan's new runs to an existing campaign");
+  run_->add_option("--only", pool_.only, "run only the runs whose names match these shell patterns, e.g. 'rate-XXXS_seed-[12]'")
+      ->take_all();
 
   status_ = campaign_->add_subcommand("status", "every run's state, progress and ETA");
   status_->add_option("dir", dir_, "campaign directory")->required();

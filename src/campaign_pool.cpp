@@ -1,5 +1,9 @@
 #include "src/campaign_pool.hpp"
 
+#include <algorithm>
+
+#include <fnmatch.h>
+
 #include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -53,16 +57,29 @@ int run_pool(const Campaign& c, const PoolOptions& options) {
   const fs::path exe = fs::read_symlink("/proc/self/exe");
   std::deque<const CampaignRun*> queue;
   const CampaignReport before = survey(c);
+  const auto chosen = [&](const CampaignRun& r) {
+    return options.only.empty() || std::any_of(options.only.begin(), options.only.end(), [&](const std::string& p) {
+             return ::fnmatch(p.c_str(), r.name.c_str(), 0) == 0;
+           });
+  };
+  std::size_t left_out = 0;
   for (std::size_t i = 0; i < c.runs.size(); ++i) {
     const RunState s = before.views[i].state;
-    if (s == RunState::Running)
+    if (!chosen(c.runs[i]))
+      ++left_out;
+    else if (s == RunState::Running)
       std::cerr << "campaign: " << c.runs[i].name << " is running in another process (lock held); left to it\n";
     else if (s != RunState::Done)
       queue.push_back(&c.runs[i]);
   }
+  if (left_out == c.runs.size())
+    throw CampaignError("--only matches no run of the campaign in '" + c.dir.string() + "'; `jamdem campaign status " +
+                        c.dir.string() + "` lists the names");
   std::cerr << "campaign " << c.dir.string() << ": " << c.runs.size() << " runs, " << before.totals.done
-            << " done, " << queue.size() << " to run, " << options.jobs << " at a time with " << options.threads
-            << " thread" << (options.threads == 1 ? "" : "s") << " each\n";
+            << " done, " << queue.size() << " to run"
+            << (left_out ? " (" + std::to_string(left_out) + " left out by --only)" : std::string()) << ", "
+            << options.jobs << " at a time with " << options.threads << " thread" << (options.threads == 1 ? "" : "s")
+            << " each\n";
 
   std::map<pid_t, const CampaignRun*> running;
   std::vector<std::string> failures;
@@ -128,9 +145,17 @@ int run_pool(const Campaign& c, const PoolOptions& options) {
     for (const std::string& f : failures) std::cerr << "  " << f << "\n";
     return 1;
   }
-  if (after.totals.done < after.totals.runs) {
+  std::size_t chosen_undone = 0;
+  for (std::size_t i = 0; i < c.runs.size(); ++i)
+    if (chosen(c.runs[i]) && after.views[i].state != RunState::Done) ++chosen_undone;
+  if (chosen_undone > 0) {
     std::cerr << "campaign: stopped; continue with the same command\n";
     return kTaskStopped;
+  }
+  if (after.totals.done < after.totals.runs) {  // --only's runs are done, the others wait
+    std::cerr << "campaign: the runs --only chose are done; " << after.totals.runs - after.totals.done
+              << " others wait (run without --only for them)\n";
+    return 0;
   }
   // A finished campaign writes its ensemble statistics, as a finished run
   // writes its summary; a failure there is reported, not fatal.

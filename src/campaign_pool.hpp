@@ -1,4 +1,6 @@
 #pragma once
+#include <string>
+#include <vector>
 // `jamdem campaign run`: a campaign's unfinished runs on this machine, `jobs`
 // at a time, each a child process (`jamdem campaign task`) with `threads`
 // threads. Finished runs are skipped; stopped or crashed ones resume from
@@ -14,10 +16,11 @@ struct PoolOptions {
   int jobs = 1;
   int threads = 1;
   double progress_every_s = 10;
+  std::vector<std::string> only;  // shell patterns of run names; empty: every run
 };
 
-// Exit status: 0 when every run is done, 3 when stopped by a signal, 1 when
-// some run failed (each named with its error).
+// Exit status: 0 when every run (every run `only` names) is done, 3 when
+// stopped by a signal, 1 when some run failed (each named with its error).
 int run_pool(const Campaign& c, const PoolOptions& options);
 
 }  // namespace jamdem

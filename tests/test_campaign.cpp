@@ -170,6 +170,26 @@ TEST_F(Campaigns, SigtermCheckpointsEveryRunAndExitsCleanly) {
   expect_runs_equal_to_single_runs();
 }
 
+// --only runs the runs its patterns name, says what waits, and exits 0 once
+// they are done; the rest stay untouched until a run without it.
+TEST_F(Campaigns, OnlyRunsTheChosenRunsAndTheOthersWait) {
+  std::ofstream(dir / "short.toml") << std::string(kPlan) + "[protocol]\nphi_end = 0.63\n";
+  const std::string run = "campaign run " + (dir / "short.toml").string() + " --out " + out.string();
+  const Result none = jamdem(run + " --only 'rate--1e-04_*'");
+  EXPECT_NE(none.status, 0);
+  EXPECT_NE(none.output.find("--only matches no run"), std::string::npos) << none.output;
+  const Result r = jamdem(run + " --only 'rate--2e-04_*' rate--4e-04_seed-4");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("3 to run (1 left out by --only)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("1 others wait"), std::string::npos) << r.output;
+  const Campaign c = read_campaign(out);
+  for (int k : {0, 1, 3}) EXPECT_EQ(look_at(c, c.find(kRuns[k])).state, RunState::Done) << kRuns[k];
+  EXPECT_FALSE(fs::exists(run_dir(kRuns[2])));
+  EXPECT_FALSE(fs::exists(out / "ensemble.toml"));  // not analyzed until every run is done
+  EXPECT_EQ(jamdem(run).status, 0);
+  EXPECT_EQ(look_at(c, c.find(kRuns[2])).state, RunState::Done);
+}
+
 TEST_F(Campaigns, AFailingRunIsReportedAndTheOthersGoOn) {
   std::ofstream(dir / "short.toml") << std::string(kPlan) + "[protocol]\nphi_end = 0.63\n";
   const Campaign c = open_campaign(load_plan(dir / "short.toml"), out, false);
