@@ -62,17 +62,20 @@ int run_pool(const Campaign& c, const PoolOptions& options) {
              return ::fnmatch(p.c_str(), r.name.c_str(), 0) == 0;
            });
   };
-  std::size_t left_out = 0;
+  std::size_t matched = 0, left_out = 0;  // left out: not done, not chosen
   for (std::size_t i = 0; i < c.runs.size(); ++i) {
     const RunState s = before.views[i].state;
-    if (!chosen(c.runs[i]))
-      ++left_out;
-    else if (s == RunState::Running)
+    if (!chosen(c.runs[i])) {
+      left_out += s != RunState::Done;
+      continue;
+    }
+    ++matched;
+    if (s == RunState::Running)
       std::cerr << "campaign: " << c.runs[i].name << " is running in another process (lock held); left to it\n";
     else if (s != RunState::Done)
       queue.push_back(&c.runs[i]);
   }
-  if (left_out == c.runs.size())
+  if (matched == 0)
     throw CampaignError("--only matches no run of the campaign in '" + c.dir.string() + "'; `jamdem campaign status " +
                         c.dir.string() + "` lists the names");
   std::cerr << "campaign " << c.dir.string() << ": " << c.runs.size() << " runs, " << before.totals.done
