@@ -118,13 +118,13 @@ Campaign open_campaign(const Plan& plan, const fs::path& dir, bool add) {
       // since the campaign began changes no run.
       const std::string stored = parse_profile(it->profile, it->name).resolved;
       if (stored == w.profile) continue;
+      const std::string keys = profile_differences(stored, w.profile);
       // A new skin changes no bit: every run takes it, a started one from
       // its next sitting (the task resumes it at the campaign's skin).
-      if (profile_differences(stored, w.profile, {}, true).empty() && !profile_differences(stored, w.profile).empty()) {
+      if (!keys.empty() && profile_differences(stored, w.profile, {}, true).empty()) {
         retuned.push_back(&w);
         continue;
       }
-      const std::string keys = profile_differences(stored, w.profile);
       changed += "\n  " + w.name + ": " + (keys.empty() ? "the profile text" : keys);
     }
     const std::string fix = "; nothing was changed. Keep the plan as it was, or start the new plan in another --out";
@@ -141,7 +141,7 @@ Campaign open_campaign(const Plan& plan, const fs::path& dir, bool add) {
       r.profile = w->profile;
     }
     if (!retuned.empty())
-      std::cout << "campaign: the plan changes only " << result_neutral_key() << " of " << retuned.size()
+      std::cout << "campaign: the plan changes only " << kResultNeutralKey << " of " << retuned.size()
                 << " runs, which no result depends on: they take the plan's, a started one from its next sitting\n";
     if (added.empty()) return c;
     for (const CampaignRun& w : wanted.runs)

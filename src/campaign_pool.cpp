@@ -1,13 +1,11 @@
 #include "src/campaign_pool.hpp"
 
-#include <algorithm>
-
 #include <fnmatch.h>
-
 #include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstdio>

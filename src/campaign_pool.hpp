@@ -1,6 +1,4 @@
 #pragma once
-#include <string>
-#include <vector>
 // `jamdem campaign run`: a campaign's unfinished runs on this machine, `jobs`
 // at a time, each a child process (`jamdem campaign task`) with `threads`
 // threads. Finished runs are skipped; stopped or crashed ones resume from
@@ -8,6 +6,9 @@
 // running task, which checkpoints and exits; the tasks die with the pool
 // however it dies (PR_SET_PDEATHSIG), so no run goes on unsupervised. One
 // failing run does not stop the others.
+#include <string>
+#include <vector>
+
 #include "src/campaign_dir.hpp"
 
 namespace jamdem {

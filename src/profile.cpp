@@ -514,8 +514,6 @@ std::map<std::string, std::string> profile_values(const std::string& resolved) {
   return out;
 }
 
-const char* result_neutral_key() { return "numerics.skin"; }
-
 std::string profile_differences(const std::string& before, const std::string& after,
                                 const std::vector<std::string>& sections, bool skip_result_neutral) {
   const auto a = profile_values(before), b = profile_values(after);
@@ -525,7 +523,7 @@ std::string profile_differences(const std::string& before, const std::string& af
     const bool wanted = sections.empty() || std::any_of(sections.begin(), sections.end(), [&](const std::string& s) {
                           return key.rfind(s + ".", 0) == 0;
                         });
-    if (skip_result_neutral && key == result_neutral_key()) continue;
+    if (skip_result_neutral && key == kResultNeutralKey) continue;
     const auto it = a.find(key);
     if (wanted && (it == a.end() || it->second != value))
       out += (out.empty() ? "" : ", ") + key + " " + (it == a.end() ? "?" : it->second) + " -> " + value;

@@ -128,9 +128,9 @@ std::string profile_differences(const std::string& before, const std::string& af
 
 // The key no result depends on, bit for bit: the neighbour skin (it sets
 // only when lists are rebuilt and how many pairs they hold;
-// tests/test_determinism.cpp holds the bits equal across skins). A campaign
-// lets its runs not yet started take a new value.
-const char* result_neutral_key();
+// tests/test_determinism.cpp holds the bits equal across skins). A plan may
+// change it in a running campaign (open_campaign).
+inline constexpr const char* kResultNeutralKey = "numerics.skin";
 
 // Markdown table of every key (for the README).
 std::string profile_reference();

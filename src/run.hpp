@@ -4,11 +4,10 @@
 // from the newest intact checkpoint, bit for bit as if it had never stopped.
 // Either writes RUN/summary.toml when it finishes.
 #include <filesystem>
+#include <optional>
 
 #include "src/branch.hpp"
 #include "src/driver.hpp"
-#include <optional>
-
 #include "src/profile.hpp"
 #include "src/state.hpp"
 

@@ -81,9 +81,10 @@ def statements(d, min_rows):
         quiet = phi >= phi[-1] - 0.01  # the top rows outside every event of the leg, truncated ones too
         if "events" in f and len(f["events"]["phi_start"]):
             e = f["events"]
-            for start, end in zip(e["phi_start"][:][e["leg"][:] == leg0], e["phi_end"][:][e["leg"][:] == leg0]):
+            this_leg = e["leg"][:] == leg0
+            for start, end in zip(e["phi_start"][:][this_leg], e["phi_end"][:][this_leg]):
                 quiet &= (phi < start) | (phi > end)
-            keep = (e["truncated"][:] == 0) & (e["leg"][:] == leg0) & (e["phi_start"][:] >= phi_J)
+            keep = (e["truncated"][:] == 0) & this_leg & (e["phi_start"][:] >= phi_J)
             ev = {k: e[k][:][keep] for k in ("phi_start", "phi_end", "pressure_before", "pressure_after",
                                              "coordination_before", "coordination_after")}
         K0 = float(a["K0"])
