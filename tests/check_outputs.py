@@ -252,7 +252,22 @@ def check_campaign(binary, source, tmp):
     for name in ("ensemble", "ensemble_zoom", "ensemble_events", "ensemble_observables"):
         png = plots / f"{name}.png"
         expect(png.is_file() and png.stat().st_size > 10000, f"tools/plot.py drew {png.name} for the campaign")
-    print(f"campaign: ensemble.toml agrees with its {len(sizes)} events and 2 summaries; 4 ensemble figures")
+    # Two campaigns in one set of figures, chosen by rate (here the same
+    # campaign twice: its copy's ensemble.toml names the same runs).
+    rate = "-3e-05"  # tests/eventful.toml's, a number and no label
+    twin = tmp / "campaign-twin"
+    shutil.copytree(campaign, twin)
+    both = tmp / "both-plots"
+    subprocess.run(["/usr/bin/python3", str(source / "tools" / "plot.py"), str(campaign), str(twin), f"--rate={rate}",
+                    "--out", str(both)], check=True, stdout=subprocess.DEVNULL)
+    for name in ("ensemble", "ensemble_zoom", "ensemble_events", "ensemble_observables"):
+        expect((both / f"{name}.png").is_file(), f"tools/plot.py drew {name}.png for two campaigns at rate {rate}")
+    refused = subprocess.run(["/usr/bin/python3", str(source / "tools" / "plot.py"), str(campaign), "--rate",
+                              "XXXXS", "--out", str(tmp / "no-plots")], capture_output=True, text=True)
+    expect(refused.returncode != 0 and f"theirs: {rate}" in refused.stderr and not (tmp / "no-plots").exists(),
+           f"a rate no ensemble has is refused, naming theirs: {refused.stderr.strip()}")
+    print(f"campaign: ensemble.toml agrees with its {len(sizes)} events and 2 summaries; 4 ensemble figures, "
+          f"and 4 of two campaigns at rate {rate}")
 
 
 if __name__ == "__main__":

@@ -26,8 +26,12 @@ def text(value):
 
 
 def rate_group(attrs):
-    """A run's rate label from its series.h5 attributes, AQS for a quasi-static run."""
-    return "AQS" if text(attrs.get("driving", "strain")) == "quasistatic" else text(attrs.get("rate_label", ""))
+    """A run's rate label from its series.h5 attributes: AQS for a quasi-static
+    run, the rate itself (as -3e-05) for one given as a number."""
+    if text(attrs.get("driving", "strain")) == "quasistatic":
+        return "AQS"
+    label = text(attrs.get("rate_label", ""))
+    return label or (f"{float(attrs['rate']):g}" if "rate" in attrs else "")
 
 
 def toml_number(x):

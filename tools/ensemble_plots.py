@@ -13,6 +13,9 @@ series.h5, into CAMPAIGN/plots/ (or --out):
 - ensemble_observables.png: phi_J, C* at phi_J, the first state line's p0
   and events per unit phi, each seed's value and the mean with its standard
   error, per ensemble.
+
+Several campaigns go into one set of figures (ensembles_of), each ensemble
+named by its rate and size, so that one rate can be followed across sizes.
 """
 import tomllib
 import warnings
@@ -30,11 +33,33 @@ def load_ensembles(campaign):
     ensembles = tomllib.loads(path.read_text())["ensemble"]
     # Fastest rate first, whatever the campaign's order (one that gained
     # rates with `campaign run --add` lists them last); others as they come.
-    labels = ["S", "XS", "XXS", "XXXS", "XXXXS"]
-    def rate_rank(e):
-        label = e["name"].split("_")[0].removeprefix("rate-")
-        return labels.index(label) if label in labels else len(labels)
-    return sorted(ensembles, key=rate_rank)
+    return sorted(ensembles, key=lambda e: rate_rank(e["name"].split("_")[0].removeprefix("rate-")))
+
+
+RATES = ["S", "XS", "XXS", "XXXS", "XXXXS"]
+
+
+def rate_rank(label):
+    return RATES.index(label) if label in RATES else len(RATES)
+
+
+def ensembles_of(campaigns, identity, rate=None):
+    """The ensembles with a finished run of several campaigns, fastest rate and
+    smallest N first, each named "RATE, N = n" (identity(run_dir) gives a run's
+    rate label and N); with `rate`, only those at that rate."""
+    chosen, rates = [], set()
+    for campaign in campaigns:
+        for e in load_ensembles(campaign):
+            if not e["runs"]:
+                continue
+            label, n = identity(e["runs"][0])
+            rates.add(label)
+            if rate is None or label == rate:
+                chosen.append(((rate_rank(label), n), dict(e, name=f"{label}, N = {n}")))
+    if rate is not None and not chosen:
+        raise SystemExit(f"error: no ensemble at rate {rate} has a finished run in {', '.join(map(str, campaigns))}; "
+                         f"theirs: {', '.join(sorted(rates, key=rate_rank)) or 'none'}")
+    return [e for _, e in sorted(chosen, key=lambda c: c[0])]
 
 
 def mean_band(curves, log):
@@ -183,12 +208,8 @@ def draw_observables(plt, ensembles, out):
     plt.close(fig)
 
 
-def plot_campaign(plt, campaign, load_run, out):
-    """Every ensemble figure of the campaign into `out`; returns their names."""
-    ensembles = [e for e in load_ensembles(campaign) if e["runs"]]
-    if not ensembles:
-        print(f"note: {campaign}: no finished run yet, no ensemble figures")
-        return []
+def plot_ensembles(plt, ensembles, load_run, out):
+    """Every ensemble figure of `ensembles` (those with a finished run) into `out`; returns their names."""
     Path(out).mkdir(parents=True, exist_ok=True)
     names = ["ensemble.png", "ensemble_observables.png"]
     draw_ensembles(plt, ensembles, load_run, out)

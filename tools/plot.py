@@ -2,10 +2,13 @@
 """Plot jamdem runs: pressure, energy ratio, coordination and bulk modulus against phi.
 
     tools/plot.py RUN [RUN ...] [--out DIR] [--zoom PHI_MIN PHI_MAX] [--event K] [--dpi DPI] [--dump-data]
-    tools/plot.py CAMPAIGN [--out DIR] [--dpi DPI]
+    tools/plot.py CAMPAIGN [CAMPAIGN ...] [--rate LABEL] [--out DIR] [--dpi DPI]
 
 A CAMPAIGN (a directory of `jamdem campaign run`, holding campaign.toml)
 gets its ensemble figures instead (tools/ensemble_plots.py), in CAMPAIGN/plots.
+Several campaigns share one set of figures (in --out, default ./plots), each
+ensemble named by its rate and N; --rate keeps those at one rate, for
+example the sizes of XXS: tools/plot.py N1000 N3375 LARGE --rate XXS.
 
 Each RUN is a directory holding the engine's series.h5 (possibly still being
 written in SWMR mode). Every figure shows the full phi range and, when a zoom
@@ -107,6 +110,12 @@ def load_run(run_dir):
         # a quasi-static run has no rate: it is the rate -> 0 limit
         run["label"] = " ".join(filter(None, [name, rate_group(attrs), f"N={int(attrs['particles'])}"]))
     return run
+
+
+def run_identity(run_dir):
+    """A run's rate label and N, from its series.h5 attributes."""
+    with open_series(Path(run_dir) / "series.h5") as f:
+        return rate_group(f.attrs), int(f.attrs["particles"])
 
 
 def event_count(run):
@@ -423,6 +432,7 @@ def main():
                         help="phi window of the zoomed views (default: around the first K < 1)")
     parser.add_argument("--event", type=int, metavar="K",
                         help="event whose displacement field to draw (default: the largest)")
+    parser.add_argument("--rate", metavar="LABEL", help="campaigns: only the ensembles at this rate (XXS, AQS, ...)")
     parser.add_argument("--dpi", type=int, default=150, help="resolution of the PNGs (default 150)")
     parser.add_argument("--dump-data", action="store_true",
                         help="also write each run figure's limits and plotted data as NAME.json")
@@ -431,9 +441,21 @@ def main():
     global DUMP_DATA
     DUMP_DATA = args.dump_data
 
-    if len(args.runs) == 1 and (Path(args.runs[0]) / "campaign.toml").is_file():
-        out = Path(args.out or Path(args.runs[0]) / "plots")
-        for name in ensemble_plots.plot_campaign(plt, args.runs[0], load_run, out):
+    campaigns = [(Path(r) / "campaign.toml").is_file() for r in args.runs]
+    if any(campaigns) and not all(campaigns):
+        sys.exit("error: give either run directories or campaign directories, not both")
+    if args.rate and not all(campaigns):
+        sys.exit("error: --rate chooses among a campaign's ensembles: give campaign directories")
+    if all(campaigns):
+        if len(args.runs) == 1 and args.rate is None:
+            ensembles = [e for e in ensemble_plots.load_ensembles(args.runs[0]) if e["runs"]]
+        else:
+            ensembles = ensemble_plots.ensembles_of(args.runs, run_identity, args.rate)
+        if not ensembles:
+            print(f"note: {', '.join(args.runs)}: no finished run yet, no ensemble figures")
+            return
+        out = Path(args.out or (Path(args.runs[0]) / "plots" if len(args.runs) == 1 else "plots"))
+        for name in ensemble_plots.plot_ensembles(plt, ensembles, load_run, out):
             print(f"wrote {out / name}")
         return
 
