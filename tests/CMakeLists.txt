@@ -80,6 +80,12 @@ set_tests_properties(outputs.XdmfAndFigures PROPERTIES ${test_environment})
 add_test(NAME outputs.ParaViewReadsTheSnapshots
          COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_outputs.py $<TARGET_FILE:jamdem> ${CMAKE_SOURCE_DIR} --paraview)
 set_tests_properties(outputs.ParaViewReadsTheSnapshots PROPERTIES SKIP_RETURN_CODE 77 ${test_environment})
+# tools/linear_response.py: its Hessian against finite differences, and the
+# engine's velocities under slow compression against the packing's linear
+# elastic response (N = 300, about 10 s).
+add_test(NAME outputs.SlowCompressionFollowsTheLinearResponse
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_linear_response.py $<TARGET_FILE:jamdem> ${CMAKE_SOURCE_DIR})
+set_tests_properties(outputs.SlowCompressionFollowsTheLinearResponse PROPERTIES ${test_environment})
 # A check of an analysis tool (tools/, bench/) on synthetic data of known
 # answers, with Debian's Python; no binary needed.
 function(tool_check name script)
