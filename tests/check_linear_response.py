@@ -5,7 +5,10 @@
    forces: on a random configuration full of overlaps, (F(x + h w) - F(x)) / h
    against -H w, and the forces of the affinely strained configuration
    (x and L times 1 + h) against h Xi.
-2. The engine's non-affine velocities under slow compression are the
+2. Its precursor correlation, partial given phi, on synthetic snapshots:
+   found where the response grows as the next event nears, not where both
+   only trend along phi.
+3. The engine's non-affine velocities under slow compression are the
    packing's linear response: N = 300 jammed at phi 0.70, compressed at
    edot_v = -1e-6 to 0.702 (a few seconds); once the start's transient has
    decayed (the last three snapshots), K is K_pred to 5% and the measured
@@ -34,6 +37,7 @@ phi_end = 0.702
 rate = -1e-6
 [output]
 every_phi = 2e-4
+progress_every_s = 1000.0
 [snapshots]
 every_phi = 0.0005
 """
@@ -66,6 +70,23 @@ def check_derivatives(lr):
     expect(err < 1e-5, f"(F(strained) - F) / h = Xi to {err:.1e}")
 
 
+def check_precursor_correlation(lr):
+    """Partial given phi: a response that grows as the next event nears is
+    found; one that only shares a trend along phi with the waits is not."""
+    rng = np.random.default_rng(4)
+    phi = rng.uniform(0.65, 0.70, 200)
+    wait = rng.exponential(1e-3, 200)
+    rows = lambda a, t: [{"phi": f, "to_next_event": w, "K_pred": x, "K_a": 1.0} for f, w, x in zip(phi, t, a)]  # noqa: E731
+    rho, p = lr.precursor_correlation(rows(np.exp(-60 * phi) / wait, wait))
+    expect(rho < -0.8 and p < 1e-6, f"softening before events: partial rank correlation {rho:.2f} (p {p:.1e})")
+    trend_a = np.exp(-60 * phi) * rng.lognormal(0, 0.3, 200)
+    trend_t = 1e-3 * np.exp(60 * (phi - 0.65)) * rng.lognormal(0, 0.3, 200)
+    raw = np.corrcoef(np.argsort(np.argsort(trend_a)), np.argsort(np.argsort(trend_t)))[0, 1]
+    rho, p = lr.precursor_correlation(rows(trend_a, trend_t))
+    expect(raw < -0.5 and abs(rho) < 0.2, f"a shared trend along phi alone: rank correlation {raw:.2f}, partial {rho:.2f}")
+    expect(np.isnan(lr.precursor_correlation(rows(trend_a, trend_t)[:7])[0]), "under 8 snapshots: no correlation")
+
+
 def check_engine(lr, binary, tmp):
     profile, run = tmp / "quiet.toml", tmp / "run"
     profile.write_text(PROFILE)
@@ -91,6 +112,7 @@ def main():
     sys.path.insert(0, str(source / "tools"))
     import linear_response as lr
     check_derivatives(lr)
+    check_precursor_correlation(lr)
     with tempfile.TemporaryDirectory(prefix="jamdem-linear-response-") as tmp:
         check_engine(lr, binary, Path(tmp))
 

@@ -31,8 +31,10 @@ out of the summary; where K is above K0 (not yet quasi-static) only K is.
 Writes OUT/snapshots.md (every snapshot), OUT/summary.md and summary.toml
 (per rate and N, pooled over the runs: the share of the quiet snapshots
 that follow the linear response, K within 10% of K_pred and a cosine above
-0.99; the median and range of K/K_pred, of the cosine and of
-K_pred/K_a), and OUT/linear-response.png (K against K_pred, and K_pred/K_a
+0.99; the median and range of K/K_pred, of the cosine and of K_pred/K_a;
+and the rank correlation of K_pred/K_a with the strain to the next event,
+partial given phi: a response that softens as an event nears, as at the
+fold of a saddle-node instability, makes it negative), and OUT/linear-response.png (K against K_pred, and K_pred/K_a
 against phi).
 """
 import argparse
@@ -44,6 +46,8 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as sla
 from scipy.spatial import cKDTree
+from scipy.stats import rankdata
+from scipy.stats import t as student_t
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from analysis_io import rate_group, run_dirs, toml_number, write_summaries  # noqa: E402 (beside this script)
@@ -154,6 +158,12 @@ def compare(snapshot, k, density, edot_v, K_max=np.inf):
     return out
 
 
+def strain_to_next_event(phi, starts):
+    """phi from a snapshot to the start of the next event (nan if none follows)."""
+    later = [start - phi for start in starts if start > phi]
+    return min(later) if later else np.nan
+
+
 def run_rows(run):
     """compare() for every phi snapshot of a run, each marked quiet or not."""
     with h5py.File(run / "series.h5", "r", swmr=True) as f:  # also while the run writes it
@@ -176,6 +186,7 @@ def run_rows(run):
         row = compare(path, k, density, edot_v, K0)
         in_event = any(min(s, e) <= phi <= max(s, e) for s, e in events)
         row.update(run=run.name, seed=seed, snapshot=path.name, in_event=in_event,
+                   to_next_event=strain_to_next_event(phi, [s for s, _ in events]),
                    quiet=not in_event and np.isfinite(row["K"]) and row["K"] < K0)
         rows.append(row)
     return key, rows
@@ -186,9 +197,29 @@ def follows(row):
     return abs(row["K"] / row["K_pred"] - 1) < 0.1 and row["cosine"] > 0.99
 
 
+def precursor_correlation(rows):
+    """Spearman's rank correlation of K_pred/K_a with the strain to the next
+    event, partial given phi (both ranks less their linear fit on phi's rank:
+    both change along the compression), and its two-sided p value. Negative
+    where the response softens as an event nears; nan under 8 snapshots."""
+    rows = [r for r in rows if np.isfinite(r["to_next_event"])]
+    if len(rows) < 8:
+        return np.nan, np.nan
+    phi = rankdata([r["phi"] for r in rows])
+    def residual(values):
+        y = rankdata(values)
+        return y - np.polyval(np.polyfit(phi, y, 1), phi)
+    rho = float(np.corrcoef(residual([r["K_pred"] / r["K_a"] for r in rows]),
+                            residual([r["to_next_event"] for r in rows]))[0, 1])
+    dof = len(rows) - 3  # one variable controlled for
+    t = rho * np.sqrt(dof / max(1 - rho ** 2, 1e-300))
+    return rho, float(2 * student_t.sf(abs(t), dof))
+
+
 def summarise(groups):
     head = ("| rate | N | runs | quiet snapshots | following it | K / K_pred (median, range) | cosine (median, min) "
-            "| K_pred / K_a (median, range) |\n|---|---:|---:|---:|---:|---:|---:|---:|\n")
+            "| K_pred / K_a (median, range) | K_pred / K_a against the strain to the next event: partial Spearman given phi (p) |\n"
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|\n")
     lines, toml = [], []
     for (rate, N), rows in sorted(groups.items(), key=lambda g: (g[0][1], g[0][0])):
         quiet = [r for r in rows if r["quiet"]]
@@ -197,30 +228,34 @@ def summarise(groups):
         nonaffinity = np.array([r["K_pred"] / r["K_a"] for r in quiet])
         runs = len({r["run"] for r in rows})
         if not quiet:
-            lines.append(f"| {rate} | {N} | {runs} | 0 | – | – | – | – |")
+            lines.append(f"| {rate} | {N} | {runs} | 0 | – | – | – | – | – |")
             continue
         following = float(np.mean([follows(r) for r in quiet]))
+        rho, p_value = precursor_correlation(quiet)
         lines.append(f"| {rate} | {N} | {runs} | {len(quiet)} | {following:.2f} | {np.median(ratio):.4f} ({ratio.min():.4f}-"
                      f"{ratio.max():.4f}) | {np.median(cosine):.4f} ({cosine.min():.4f}) | "
-                     f"{np.median(nonaffinity):.3f} ({nonaffinity.min():.3f}-{nonaffinity.max():.3f}) |")
+                     f"{np.median(nonaffinity):.3f} ({nonaffinity.min():.3f}-{nonaffinity.max():.3f}) | "
+                     f"{rho:.2f} ({p_value:.1g}) |")
         toml.append(f'[[group]]\nrate = "{rate}"\nN = {N}\nruns = {runs}\nquiet_snapshots = {len(quiet)}\n'
                     f"following = {toml_number(following)}\n"
                     f"K_over_K_pred = {toml_number(float(np.median(ratio)))}\n"
                     f"cosine = {toml_number(float(np.median(cosine)))}\n"
                     f"cosine_min = {toml_number(float(cosine.min()))}\n"
-                    f"K_pred_over_K_a = {toml_number(float(np.median(nonaffinity)))}\n")
+                    f"K_pred_over_K_a = {toml_number(float(np.median(nonaffinity)))}\n"
+                    f"partial_spearman_nonaffinity_to_next_event = {toml_number(rho)}\n"
+                    f"partial_spearman_p = {toml_number(p_value)}\n")
     return head + "\n".join(lines) + "\n", "\n".join(toml)
 
 
 def snapshot_table(groups):
     out = ["| rate | N | run | snapshot | phi | backbone | K | K_pred | K / K_pred | cosine | K_pred / K_a | "
-           "MINRES residual | quiet |", "|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
+           "MINRES residual | to the next event | quiet |", "|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
     for (rate, N), rows in sorted(groups.items(), key=lambda g: (g[0][1], g[0][0])):
         for r in rows:
             why = "yes" if r["quiet"] else ("in an event" if r["in_event"] else "K > K0")
             out.append(f"| {rate} | {N} | {r['run']} | {r['snapshot']} | {r['phi']:.4f} | {r['backbone']} | "
                        f"{r['K']:.3e} | {r['K_pred']:.3e} | {r['K'] / r['K_pred']:.4f} | {r['cosine']:.4f} | "
-                       f"{r['K_pred'] / r['K_a']:.3f} | {r['residual']:.1e} | {why} |")
+                       f"{r['K_pred'] / r['K_a']:.3f} | {r['residual']:.1e} | {r['to_next_event']:.2e} | {why} |")
     return "\n".join(out) + "\n"
 
 
