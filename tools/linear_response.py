@@ -96,7 +96,8 @@ def hessian(n, i, j, rij, r, sigma, k):
 
 
 def contact_forces(n, i, j, rij, r, sigma, k):
-    """Each particle's contact force: f n_ij on i, its opposite on j."""
+    """Each particle's contact force: f n_ij on i, its opposite on j (what
+    hessian() and affine_forces() differentiate: tests/check_linear_response.py)."""
     fc = (k * (sigma - r) / r)[:, None] * rij
     F = np.zeros((n, 3))
     np.add.at(F, i, fc)
@@ -114,21 +115,21 @@ def affine_forces(n, i, j, rij, r, k):
     return Xi
 
 
-def nonaffine_response(x, d, L, k):
-    """du/deps on the backbone (zero elsewhere), with its contacts and backbone mask."""
-    n = len(d)
-    i, j, rij, r, sigma = contacts(x, d, L)
+def nonaffine_response(n, touching, k):
+    """du/deps on the backbone (zero elsewhere) of n particles with contacts
+    `touching` (contacts()'s), the backbone mask and MINRES's relative residual."""
+    i, j, rij, r, sigma = touching
     alive = backbone(n, i, j)
     keep = alive[i] & alive[j]
-    bi, bj, brij, br, bsigma = i[keep], j[keep], rij[keep], r[keep], sigma[keep]
+    i, j, rij, r, sigma = i[keep], j[keep], rij[keep], r[keep], sigma[keep]
     dofs = np.flatnonzero(np.repeat(alive, 3))
-    H = hessian(n, bi, bj, brij, br, bsigma, k)[dofs][:, dofs]
-    Xi = affine_forces(n, bi, bj, brij, br, k).reshape(-1)[dofs]
-    solution, info = sla.minres(H, Xi, tol=1e-12, maxiter=50 * len(dofs))
+    H = hessian(n, i, j, rij, r, sigma, k)[dofs][:, dofs]
+    Xi = affine_forces(n, i, j, rij, r, k).reshape(-1)[dofs]
+    solution = sla.minres(H, Xi, tol=1e-12, maxiter=50 * len(dofs))[0]
     du = np.zeros(3 * n)
     du[dofs] = solution
     residual = np.linalg.norm(H @ solution - Xi) / np.linalg.norm(Xi) if len(dofs) else np.nan
-    return du.reshape(n, 3), alive, (i, j, r, sigma), residual
+    return du.reshape(n, 3), alive, residual
 
 
 def compare(snapshot, k, density, edot_v, K_max=np.inf):
@@ -137,13 +138,14 @@ def compare(snapshot, k, density, edot_v, K_max=np.inf):
         x, d = f["position"][()], f["diameter"][()].reshape(-1)
         v, L, phi = f["nonaffine_velocity"][()], float(f.attrs["box_length"]), float(f.attrs["phi"])
     m = density * np.pi / 6 * d ** 3
-    _, _, _, r, sigma = contacts(x, d, L)
+    touching = contacts(x, d, L)
+    r, sigma = touching[3], touching[4]
     Ep = 0.5 * k * ((sigma - r) ** 2).sum()
     K = 0.5 * (m[:, None] * v ** 2).sum() / Ep if Ep > 0 else np.nan
     out = {"phi": phi, "backbone": 0, "residual": np.nan, "K": K, "K_pred": np.nan, "K_a": np.nan, "cosine": np.nan}
     if not K < K_max:
         return out
-    du, alive, _, residual = nonaffine_response(x, d, L, k)
+    du, alive, residual = nonaffine_response(len(d), touching, k)
     out.update(backbone=int(alive.sum()), residual=residual)
     if not alive.any():
         return out
