@@ -33,8 +33,9 @@ Writes OUT/snapshots.md (every snapshot), OUT/summary.md and summary.toml
 that follow the linear response, K within 10% of K_pred and a cosine above
 0.99; the median and range of K/K_pred, of the cosine and of K_pred/K_a;
 and the rank correlation of K_pred/K_a with the strain to the next event,
-partial given phi: a response that softens as an event nears, as at the
-fold of a saddle-node instability, makes it negative), and OUT/linear-response.png (K against K_pred, and K_pred/K_a
+partial given phi, with its 95% interval over 1000 resamplings of the
+runs: a response that softens as an event nears, as at the fold of a
+saddle-node instability, makes it negative), and OUT/linear-response.png (K against K_pred, and K_pred/K_a
 against phi).
 """
 import argparse
@@ -218,9 +219,25 @@ def precursor_correlation(rows):
     return rho, float(2 * student_t.sf(abs(t), dof))
 
 
+def bootstrap_over_runs(rows, resamples=1000, seed=1):
+    """95% interval of precursor_correlation() over resamplings of the runs
+    (snapshots of one run share its packing's history)."""
+    runs = sorted({r["run"] for r in rows})
+    by_run = {name: [r for r in rows if r["run"] == name] for name in runs}
+    rng = np.random.default_rng(seed)
+    values = []
+    for _ in range(resamples):
+        picked = [row for k in rng.integers(len(runs), size=len(runs)) for row in by_run[runs[k]]]
+        rho = precursor_correlation(picked)[0]
+        if np.isfinite(rho):
+            values.append(rho)
+    return tuple(np.percentile(values, [2.5, 97.5])) if len(values) > resamples // 2 else (np.nan, np.nan)
+
+
 def summarise(groups):
     head = ("| rate | N | runs | quiet snapshots | following it | K / K_pred (median, range) | cosine (median, min) "
-            "| K_pred / K_a (median, range) | K_pred / K_a against the strain to the next event: partial Spearman given phi (p) |\n"
+            "| K_pred / K_a (median, range) | K_pred / K_a against the strain to the next event: partial Spearman given phi "
+            "[95% over the runs] (p) |\n"
             "|---|---:|---:|---:|---:|---:|---:|---:|---:|\n")
     lines, toml = [], []
     for (rate, N), rows in sorted(groups.items(), key=lambda g: (g[0][1], g[0][0])):
@@ -234,10 +251,11 @@ def summarise(groups):
             continue
         following = float(np.mean([follows(r) for r in quiet]))
         rho, p_value = precursor_correlation(quiet)
+        low, high = bootstrap_over_runs(quiet)
         lines.append(f"| {rate} | {N} | {runs} | {len(quiet)} | {following:.2f} | {np.median(ratio):.4f} ({ratio.min():.4f}-"
                      f"{ratio.max():.4f}) | {np.median(cosine):.4f} ({cosine.min():.4f}) | "
                      f"{np.median(nonaffinity):.3f} ({nonaffinity.min():.3f}-{nonaffinity.max():.3f}) | "
-                     f"{rho:.2f} ({p_value:.1g}) |")
+                     f"{rho:.2f} [{low:.2f}, {high:.2f}] ({p_value:.1g}) |")
         toml.append(f'[[group]]\nrate = "{rate}"\nN = {N}\nruns = {runs}\nquiet_snapshots = {len(quiet)}\n'
                     f"following = {toml_number(following)}\n"
                     f"K_over_K_pred = {toml_number(float(np.median(ratio)))}\n"
@@ -245,7 +263,8 @@ def summarise(groups):
                     f"cosine_min = {toml_number(float(cosine.min()))}\n"
                     f"K_pred_over_K_a = {toml_number(float(np.median(nonaffinity)))}\n"
                     f"partial_spearman_nonaffinity_to_next_event = {toml_number(rho)}\n"
-                    f"partial_spearman_p = {toml_number(p_value)}\n")
+                    f"partial_spearman_p = {toml_number(p_value)}\n"
+                    f"partial_spearman_interval = [{toml_number(low)}, {toml_number(high)}]\n")
     return head + "\n".join(lines) + "\n", "\n".join(toml)
 
 
