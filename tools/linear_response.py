@@ -35,8 +35,9 @@ that follow the linear response, K within 10% of K_pred and a cosine above
 and the rank correlation of K_pred/K_a with the strain to the next event,
 partial given phi, with its 95% interval over 1000 resamplings of the
 runs: a response that softens as an event nears, as at the fold of a
-saddle-node instability, makes it negative), and OUT/linear-response.png (K against K_pred, and K_pred/K_a
-against phi).
+saddle-node instability, makes it negative; and over the last 0.01 in
+phi, the median K_pred/K_a and mass-weighted mean |du/deps|^2 / <d>^2),
+and OUT/linear-response.png (K against K_pred, and K_pred/K_a against phi).
 """
 import argparse
 import sys
@@ -51,7 +52,7 @@ from scipy.stats import rankdata
 from scipy.stats import t as student_t
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from analysis_io import rate_group, run_dirs, toml_number, write_summaries  # noqa: E402 (beside this script)
+from analysis_io import rate_group, run_dirs, text, toml_number, write_summaries  # noqa: E402 (beside this script)
 
 K0_DEFAULT = 4e-7
 
@@ -143,7 +144,8 @@ def compare(snapshot, k, density, edot_v, K_max=np.inf):
     r, sigma = touching[3], touching[4]
     Ep = 0.5 * k * ((sigma - r) ** 2).sum()
     K = 0.5 * (m[:, None] * v ** 2).sum() / Ep if Ep > 0 else np.nan
-    out = {"phi": phi, "backbone": 0, "residual": np.nan, "K": K, "K_pred": np.nan, "K_a": np.nan, "cosine": np.nan}
+    out = {"phi": phi, "backbone": 0, "residual": np.nan, "K": K, "K_pred": np.nan, "K_a": np.nan, "cosine": np.nan,
+           "du2_over_d2": np.nan}
     if not K < K_max:
         return out
     du, alive, residual = nonaffine_response(len(d), touching, k)
@@ -155,7 +157,8 @@ def compare(snapshot, k, density, edot_v, K_max=np.inf):
     v_pred = (edot_v / 3) * du_b
     v_b = v[alive]
     weighted = lambda a, b: (mb[:, None] * a * b).sum()  # noqa: E731
-    out.update(K_pred=0.5 * weighted(v_pred, v_pred) / Ep,
+    out.update(du2_over_d2=weighted(du_b, du_b) / mb.sum() / d.mean() ** 2,
+               K_pred=0.5 * weighted(v_pred, v_pred) / Ep,
                K_a=m.sum() * (edot_v / 3) ** 2 * L ** 2 / 8 / Ep,
                cosine=weighted(v_b, v_pred) / np.sqrt(weighted(v_b, v_b) * weighted(v_pred, v_pred)))
     return out
@@ -175,24 +178,28 @@ def run_rows(run):
         k, density, K0 = float(a["stiffness"]), float(a["density"]), float(a.get("K0", K0_DEFAULT))
         series_phi, series_rate = f["series/phi"][()], f["series/strain_rate"][()]
         events = [(s, e) for s, e in zip(f["events/phi_start"][()], f["events/phi_end"][()])] if "events" in f else []
-        seed = int(a["seed"])
     rows = []
     for path in sorted((run / "snapshots").glob("snapshot-*.h5")):
         with h5py.File(path, "r") as f:
             kind = f.attrs["kind"]
             phi = float(f.attrs["phi"])
-        if (kind.decode() if isinstance(kind, bytes) else str(kind)) != "phi":
+        if text(kind) != "phi":
             continue
         edot_v = float(series_rate[np.argmin(np.abs(series_phi - phi))])
         if edot_v == 0:
             continue  # a hold: no driven response to compare with
         row = compare(path, k, density, edot_v, K0)
         in_event = any(min(s, e) <= phi <= max(s, e) for s, e in events)
-        row.update(run=run.name, seed=seed, snapshot=path.name, in_event=in_event,
+        row.update(run=run.name, snapshot=path.name, in_event=in_event,
                    to_next_event=strain_to_next_event(phi, [s for s, _ in events]),
                    quiet=not in_event and np.isfinite(row["K"]) and row["K"] < K0)
         rows.append(row)
     return key, rows
+
+
+def by_size(groups):
+    """The (rate, N) groups, smallest N first."""
+    return sorted(groups.items(), key=lambda g: (g[0][1], g[0][0]))
 
 
 def follows(row):
@@ -237,25 +244,29 @@ def bootstrap_over_runs(rows, resamples=1000, seed=1):
 def summarise(groups):
     head = ("| rate | N | runs | quiet snapshots | following it | K / K_pred (median, range) | cosine (median, min) "
             "| K_pred / K_a (median, range) | K_pred / K_a against the strain to the next event: partial Spearman given phi "
-            "[95% over the runs] (p) |\n"
-            "|---|---:|---:|---:|---:|---:|---:|---:|---:|\n")
+            "[95% over the runs] (p) | last 0.01 in phi: K_pred / K_a, <|du/deps|^2> / <d>^2 (medians) |\n"
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n")
     lines, toml = [], []
-    for (rate, N), rows in sorted(groups.items(), key=lambda g: (g[0][1], g[0][0])):
+    for (rate, N), rows in by_size(groups):
         quiet = [r for r in rows if r["quiet"]]
         ratio = np.array([r["K"] / r["K_pred"] for r in quiet])
         cosine = np.array([r["cosine"] for r in quiet])
         nonaffinity = np.array([r["K_pred"] / r["K_a"] for r in quiet])
         runs = len({r["run"] for r in rows})
         if not quiet:
-            lines.append(f"| {rate} | {N} | {runs} | 0 | – | – | – | – | – |")
+            lines.append(f"| {rate} | {N} | {runs} | 0 | – | – | – | – | – | – |")
             continue
         following = float(np.mean([follows(r) for r in quiet]))
         rho, p_value = precursor_correlation(quiet)
         low, high = bootstrap_over_runs(quiet)
+        top_phi = max(r["phi"] for r in rows) - 0.0101  # the last 0.01 in phi: three snapshots 0.005 apart
+        top = [r for r in quiet if r["phi"] >= top_phi]
+        top_nonaffinity = float(np.median([r["K_pred"] / r["K_a"] for r in top])) if top else np.nan
+        top_du2 = float(np.median([r["du2_over_d2"] for r in top])) if top else np.nan
         lines.append(f"| {rate} | {N} | {runs} | {len(quiet)} | {following:.2f} | {np.median(ratio):.4f} ({ratio.min():.4f}-"
                      f"{ratio.max():.4f}) | {np.median(cosine):.4f} ({cosine.min():.4f}) | "
                      f"{np.median(nonaffinity):.3f} ({nonaffinity.min():.3f}-{nonaffinity.max():.3f}) | "
-                     f"{rho:.2f} [{low:.2f}, {high:.2f}] ({p_value:.1g}) |")
+                     f"{rho:.2f} [{low:.2f}, {high:.2f}] ({p_value:.1g}) | {top_nonaffinity:.2f}, {top_du2:.1f} |")
         toml.append(f'[[group]]\nrate = "{rate}"\nN = {N}\nruns = {runs}\nquiet_snapshots = {len(quiet)}\n'
                     f"following = {toml_number(following)}\n"
                     f"K_over_K_pred = {toml_number(float(np.median(ratio)))}\n"
@@ -264,14 +275,16 @@ def summarise(groups):
                     f"K_pred_over_K_a = {toml_number(float(np.median(nonaffinity)))}\n"
                     f"partial_spearman_nonaffinity_to_next_event = {toml_number(rho)}\n"
                     f"partial_spearman_p = {toml_number(p_value)}\n"
-                    f"partial_spearman_interval = [{toml_number(low)}, {toml_number(high)}]\n")
+                    f"partial_spearman_interval = [{toml_number(low)}, {toml_number(high)}]\n"
+                    f"last_0_01_K_pred_over_K_a = {toml_number(top_nonaffinity)}\n"
+                    f"last_0_01_du2_over_d2 = {toml_number(top_du2)}\n")
     return head + "\n".join(lines) + "\n", "\n".join(toml)
 
 
 def snapshot_table(groups):
     out = ["| rate | N | run | snapshot | phi | backbone | K | K_pred | K / K_pred | cosine | K_pred / K_a | "
            "MINRES residual | to the next event | quiet |", "|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
-    for (rate, N), rows in sorted(groups.items(), key=lambda g: (g[0][1], g[0][0])):
+    for (rate, N), rows in by_size(groups):
         for r in rows:
             why = "yes" if r["quiet"] else ("in an event" if r["in_event"] else "K > K0")
             out.append(f"| {rate} | {N} | {r['run']} | {r['snapshot']} | {r['phi']:.4f} | {r['backbone']} | "
@@ -286,7 +299,7 @@ def figure(groups, path):
     import matplotlib.pyplot as plt
     fig, (left, right) = plt.subplots(1, 2, figsize=(12, 4.8))
     low, high = np.inf, 0.0
-    for c, ((rate, N), rows) in enumerate(sorted(groups.items(), key=lambda g: (g[0][1], g[0][0]))):
+    for c, ((rate, N), rows) in enumerate(by_size(groups)):
         q = [r for r in rows if r["quiet"]]
         if not q:
             continue
