@@ -86,6 +86,12 @@ set_tests_properties(outputs.ParaViewReadsTheSnapshots PROPERTIES SKIP_RETURN_CO
 add_test(NAME outputs.SlowCompressionFollowsTheLinearResponse
          COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_linear_response.py $<TARGET_FILE:jamdem> ${CMAKE_SOURCE_DIR})
 set_tests_properties(outputs.SlowCompressionFollowsTheLinearResponse PROPERTIES ${test_environment})
+# tools/event_precursors.py: its softest mode against a dense eigensolver,
+# and on the engine's events (N = 300, about 10 s) the waits' two ends, the
+# softening across them and the events' start along the softest mode.
+add_test(NAME outputs.EventsStartAlongTheSoftestMode
+         COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tests/check_event_precursors.py $<TARGET_FILE:jamdem> ${CMAKE_SOURCE_DIR})
+set_tests_properties(outputs.EventsStartAlongTheSoftestMode PROPERTIES ${test_environment})
 # A check of an analysis tool (tools/, bench/) on synthetic data of known
 # answers, with Debian's Python; no binary needed.
 function(tool_check name script)

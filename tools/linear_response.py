@@ -134,6 +134,12 @@ def nonaffine_response(n, touching, k):
     return du.reshape(n, 3), alive, residual
 
 
+def backbone_response(du, alive, m):
+    """du/deps on the backbone less its mass-weighted mean: no net translation, as the run has none."""
+    mb = m[alive]
+    return du[alive] - (mb[:, None] * du[alive]).sum(0) / mb.sum()
+
+
 def compare(snapshot, k, density, edot_v, K_max=np.inf):
     """The snapshot's measured K against the linear response's (solved only where K < K_max)."""
     with h5py.File(snapshot, "r") as f:
@@ -152,8 +158,7 @@ def compare(snapshot, k, density, edot_v, K_max=np.inf):
     out.update(backbone=int(alive.sum()), residual=residual)
     if not alive.any():
         return out
-    mb = m[alive]
-    du_b = du[alive] - (mb[:, None] * du[alive]).sum(0) / mb.sum()  # no net translation, as the run has none
+    mb, du_b = m[alive], backbone_response(du, alive, m)
     v_pred = (edot_v / 3) * du_b
     v_b = v[alive]
     weighted = lambda a, b: (mb[:, None] * a * b).sum()  # noqa: E731
