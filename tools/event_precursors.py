@@ -44,9 +44,10 @@ import h5py
 import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as sla
+from scipy.stats import spearmanr
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from analysis_io import rate_group, run_dirs, toml_number, write_summaries  # noqa: E402 (beside this script)
+from analysis_io import rate_group, run_dirs, text, toml_number, write_summaries  # noqa: E402 (beside this script)
 from linear_response import backbone_response, by_size, contacts, hessian, nonaffine_response  # noqa: E402
 
 LARGE = 0.01  # participant fraction from which an event counts as large
@@ -112,42 +113,56 @@ def overlap(field, mode, alive):
     return float(abs(f @ mode[alive].reshape(-1)) / norm) if norm > 0 else np.nan
 
 
+def snapshot_index(run):
+    """Each snapshot of a run by index: its kind, step and phi."""
+    out = {}
+    for path in (run / "snapshots").glob("snapshot-*.h5"):
+        with h5py.File(path, "r") as f:
+            out[int(f.attrs["index"])] = {"path": path, "kind": text(f.attrs["kind"]), "step": int(f.attrs["step"]),
+                                          "phi": float(f.attrs["phi"]), "previous_step": int(f.attrs["previous_step"])}
+    return out
+
+
 def run_waits(run, modes_max_n):
-    """Every wait of a run with its two snapshots: NA, lambda and overlaps at A and B."""
+    """Every wait of a run with its two snapshots: NA, lambda and overlaps at
+    A and B, and NA and lambda at the phi snapshots between them ("mid": s,
+    the share of the wait's phi gone by, with NA / NA_A and lambda / lambda_A)."""
     with h5py.File(run / "series.h5", "r", swmr=True) as f:  # also while the run writes it
         a = f.attrs
         N, k, density = int(a["particles"]), float(a["stiffness"]), float(a["density"])
         key = (rate_group(a), N)
         if "events" not in f or len(f["events/phi_start"]) < 2:
             return key, []
-        e = {name: f["events"][name][()] for name in ("phi_start", "phi_end", "leg", "truncated", "snapshot_before",
-                                                      "snapshot_after", "participant_fraction")}
+        e = {name: f["events"][name][()] for name in ("leg", "truncated", "snapshot_before", "snapshot_after",
+                                                      "participant_fraction")}
+    snapshots = snapshot_index(run)
     modes = N <= modes_max_n
     waits = []
-    for c in range(1, len(e["phi_start"])):
+    for c in range(1, len(e["leg"])):
         p = c - 1
-        if e["leg"][c] != e["leg"][p] or e["truncated"][c] or min(e["snapshot_after"][p], e["snapshot_before"][c],
-                                                                  e["snapshot_after"][c]) < 0:
-            continue
-        if e["snapshot_after"][p] == e["snapshot_before"][c]:
+        ends = [int(e["snapshot_after"][p]), int(e["snapshot_before"][c]), int(e["snapshot_after"][c])]
+        if e["leg"][c] != e["leg"][p] or e["truncated"][c] or not all(i in snapshots for i in ends):
+            continue  # another leg, an event still in progress, or snapshots not (or no longer) there
+        if ends[0] == ends[1]:
             continue  # back to back: the next event starts at the row that ends this one, no wait between
-        snaps = [run / "snapshots" / f"snapshot-{int(i):06d}.h5"
-                 for i in (e["snapshot_after"][p], e["snapshot_before"][c], e["snapshot_after"][c])]
-        if not all(s.is_file() for s in snaps):
-            continue  # a run still writing, or snapshots removed
-        A, B = (response(s, k, density, modes) for s in snaps[:2])
-        with h5py.File(snaps[2], "r") as f:
+        a_snap, b_snap, event_snap = (snapshots[i] for i in ends)
+        A, B = (response(s["path"], k, density, modes) for s in (a_snap, b_snap))
+        with h5py.File(event_snap["path"], "r") as f:
             event_field = f["nonaffine_displacement"][()]
-            relative_to_B = int(f.attrs["previous_step"])
-        with h5py.File(snaps[1], "r") as f:
-            relative_to_B = relative_to_B == int(f.attrs["step"])
+        relative_to_B = event_snap["previous_step"] == b_snap["step"]
+        mid = []
+        for s in sorted((s for s in snapshots.values() if s["kind"] == "phi" and a_snap["step"] < s["step"] < b_snap["step"]),
+                        key=lambda s: s["step"]):
+            M = response(s["path"], k, density, modes)
+            mid.append({"s": (s["phi"] - a_snap["phi"]) / (b_snap["phi"] - a_snap["phi"]), "NA": M["NA"] / A["NA"],
+                        "lambda": M["lambda"] / A["lambda"]})
         waits.append({
-            "run": run.name, "event": c, "phi_A": float(e["phi_end"][p]), "phi_B": float(e["phi_start"][c]),
+            "run": run.name, "event": c, "phi_A": a_snap["phi"], "phi_B": b_snap["phi"],
             "size": float(e["participant_fraction"][c]), "NA_A": A["NA"], "NA_B": B["NA"],
             "lambda_A": A["lambda"], "lambda_B": B["lambda"],
             "overlap_B": overlap(event_field, B["mode"], B["alive"]) if relative_to_B else np.nan,
             "overlap_A": overlap(event_field, A["mode"], B["alive"]) if relative_to_B else np.nan,
-            "overlap_random": 1 / np.sqrt(3 * B["alive"].sum()) if B["alive"].any() else np.nan})
+            "overlap_random": 1 / np.sqrt(3 * B["alive"].sum()) if B["alive"].any() else np.nan, "mid": mid})
     return key, waits
 
 
@@ -174,11 +189,29 @@ def median(values):
     return float(np.median(values)) if len(values) else np.nan
 
 
+def inside_wait(waits):
+    """The phi snapshots inside the waits, against the wait's start: a
+    softening that builds up across the wait, not only at its last row."""
+    mid = [dict(m, stable=w["lambda_A"] > 0) for w in waits for m in w["mid"]]
+    if not mid:
+        return "0"
+    half = lambda key, first: median(m[key] for m in mid if (m["s"] < 0.5) == first  # noqa: E731
+                                     and (key == "NA" or m["stable"]))
+    text = (f"{len(mid)}; {half('NA', True):.3g} | {half('NA', False):.3g}; "
+            f"{half('lambda', True):.3g} | {half('lambda', False):.3g}")
+    if len(mid) >= 8:
+        rho, p_value = spearmanr([m["s"] for m in mid], [m["NA"] for m in mid])
+        text += f"; {rho:.2f} ({p_value:.1g})"
+    return text
+
+
 def summarise(groups):
     head = ("| rate | N | runs | waits | NA_B / NA_A median [95% over runs] | share NA_B > NA_A (p) "
             "| NA_A, NA_B medians | lambda_A / k, lambda_B / k medians | share lambda_B < 0 "
-            "| overlap of the event with B's softest mode, A's, random (medians) | the same, events >= 1% of N |\n"
-            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n")
+            "| overlap of the event with B's softest mode, A's, random (medians) | the same, events >= 1% of N "
+            "| phi snapshots inside the waits: count; NA / NA_A and lambda / lambda_A medians, first half of the "
+            "wait, second; rank corr. of NA / NA_A with the share of the wait gone by (p) |\n"
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n")
     lines, toml = [], []
     for (rate, N), waits in by_size(groups):
         if not waits:
@@ -198,7 +231,7 @@ def summarise(groups):
                      f"{above / len(ratio):.2f} ({p_value:.1g}) | {median(w['NA_A'] for w in waits):.3g}, "
                      f"{median(w['NA_B'] for w in waits):.3g} | {lam_A:.2e}, {lam_B:.2e} | {past_fold:.2f} | "
                      f"{ov['B'][0]:.3f}, {ov['A'][0]:.3f}, {ov['random'][0]:.3f} | "
-                     f"{ov['B'][1]:.3f}, {ov['A'][1]:.3f}, {ov['random'][1]:.3f} ({len(large)}) |")
+                     f"{ov['B'][1]:.3f}, {ov['A'][1]:.3f}, {ov['random'][1]:.3f} ({len(large)}) | {inside_wait(waits)} |")
         toml.append(f'[[group]]\nrate = "{rate}"\nN = {N}\nruns = {runs}\nwaits = {len(waits)}\n'
                     f"NA_ratio_median = {toml_number(float(np.median(ratio)))}\n"
                     f"NA_ratio_interval = [{toml_number(low)}, {toml_number(high)}]\n"
@@ -213,13 +246,15 @@ def summarise(groups):
 
 def wait_table(groups):
     out = ["| rate | N | run | event | phi_A | phi_B | size | NA_A | NA_B | lambda_A / k | lambda_B / k | overlap B | "
-           "overlap A | random |", "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+           "overlap A | random | inside: s (NA / NA_A, lambda / lambda_A) |",
+           "|---|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
     for (rate, N), waits in by_size(groups):
         for w in waits:
             out.append(f"| {rate} | {N} | {w['run']} | {w['event']} | {w['phi_A']:.5f} | {w['phi_B']:.5f} | "
                        f"{w['size']:.3f} | {w['NA_A']:.3g} | {w['NA_B']:.3g} | {w['lambda_A']:.2e} | "
                        f"{w['lambda_B']:.2e} | {w['overlap_B']:.3f} | {w['overlap_A']:.3f} | "
-                       f"{w['overlap_random']:.3f} |")
+                       f"{w['overlap_random']:.3f} | "
+                       + ", ".join(f"{m['s']:.2f} ({m['NA']:.3g}, {m['lambda']:.3g})" for m in w["mid"]) + " |")
     return "\n".join(out) + "\n"
 
 
