@@ -101,6 +101,9 @@ class Driver::Impl {
     install_stop_handlers();
     const auto start = Clock::now();
     const std::int64_t first_step = st_.step;
+    start_ = start;
+    if (first_step > 0)  // a resume (a branch's new directory has no status yet)
+      if (const std::optional<RunStatus> before = read_status(run_.path())) earlier_wall_seconds_ = before->wall_seconds;
     last_checkpoint_ = last_flush_ = last_progress_ = start;
     steps_at_progress_ = first_step;
     RunResult r;
@@ -134,14 +137,17 @@ class Driver::Impl {
     r.wall_seconds = seconds_since(start);
     r.particle_steps_per_second =
         static_cast<double>(r.steps) * static_cast<double>(profile_.scene.particles) / r.wall_seconds;
+    const std::string sittings =
+        earlier_wall_seconds_ > 0 ? " (all sittings: " + format_duration(earlier_wall_seconds_ + r.wall_seconds) + ")" : "";
     if (r.stopped_by)
-      run_.log(format("stopped by %s at step %lld with a checkpoint; continue with: jamdem resume %s",
-                      signal_name(r.stopped_by), static_cast<long long>(st_.step), run_.path().c_str()));
+      run_.log(format("stopped by %s at step %lld after %s%s with a checkpoint; continue with: jamdem resume %s",
+                      signal_name(r.stopped_by), static_cast<long long>(st_.step), format_duration(r.wall_seconds).c_str(),
+                      sittings.c_str(), run_.path().c_str()));
     else
-      run_.log(format("done: %lld steps, %lld rows in %s, %.3g particle-steps/s, %lld neighbour rebuilds, "
+      run_.log(format("done: %lld steps, %lld rows in %s%s, %.3g particle-steps/s, %lld neighbour rebuilds, "
                       "%lld checkpoints in %.3g s (%.2g%% of the wall time)",
                       static_cast<long long>(st_.step), static_cast<long long>(r.rows), format_duration(r.wall_seconds).c_str(),
-                      r.particle_steps_per_second, static_cast<long long>(r.rebuilds),
+                      sittings.c_str(), r.particle_steps_per_second, static_cast<long long>(r.rebuilds),
                       static_cast<long long>(checkpoints_), checkpoint_seconds_,
                       100 * checkpoint_seconds_ / std::max(r.wall_seconds, 1e-9)));
     progress(true);
@@ -521,6 +527,7 @@ class Driver::Impl {
     s.particle_steps_per_second = steps_per_s * static_cast<double>(profile_.scene.particles);
     s.eta_seconds = steps_per_s > 0 ? static_cast<double>(s.total_steps - st_.step) / steps_per_s : 0;
     s.last_checkpoint_step = last_checkpoint_step_;
+    s.wall_seconds = earlier_wall_seconds_ + seconds_since(start_);
     s.pid = ::getpid();
     s.updated = std::chrono::duration_cast<std::chrono::seconds>(std::chrono::system_clock::now().time_since_epoch()).count();
     write_status(run_.path(), s);
@@ -556,6 +563,8 @@ class Driver::Impl {
   std::int64_t window_steps_ = 0;
   double window_seconds_ = 0;
   Clock::time_point last_checkpoint_, last_flush_, last_progress_;
+  Clock::time_point start_ = Clock::now();  // of this sitting
+  double earlier_wall_seconds_ = 0;          // the earlier sittings' (RunStatus::wall_seconds)
   std::int64_t steps_at_progress_ = 0, last_checkpoint_step_ = -1;
   std::int64_t checkpoints_ = 0;     // written by this process
   double checkpoint_seconds_ = 0;    // and the wall time they took (series flush and copy included)

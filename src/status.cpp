@@ -24,6 +24,7 @@ void write_status(const fs::path& run, const RunStatus& s) {
                 {"energy_ratio", s.energy_ratio},
                 {"particle_steps_per_second", s.particle_steps_per_second},
                 {"eta_seconds", s.eta_seconds},
+                {"wall_seconds", s.wall_seconds},
                 {"last_checkpoint_step", s.last_checkpoint_step},
                 {"pid", s.pid},
                 {"updated", s.updated}};
@@ -65,6 +66,7 @@ std::optional<RunStatus> read_status(const fs::path& run) {
     s.energy_ratio = num("energy_ratio");
     s.particle_steps_per_second = num("particle_steps_per_second");
     s.eta_seconds = num("eta_seconds");
+    s.wall_seconds = num("wall_seconds");
     s.last_checkpoint_step = integer("last_checkpoint_step", -1);
     s.pid = integer("pid", 0);
     s.updated = integer("updated", 0);
@@ -86,11 +88,12 @@ std::string describe_run(const fs::path& run) {
   if (s) {
     std::snprintf(line, sizeof line,
                   "  phase %s, step %lld of %lld (%.1f%%)\n  phi %.5f  p %.4g  K %.3g\n"
-                  "  %.3g particle-steps/s, ETA %s (as of %s ago, pid %lld)\n",
+                  "  %.3g particle-steps/s, ETA %s (as of %s ago, pid %lld); %s of wall time over its sittings\n",
                   s->phase.c_str(), static_cast<long long>(s->step), static_cast<long long>(s->total_steps),
                   s->total_steps > 0 ? 100.0 * static_cast<double>(s->step) / static_cast<double>(s->total_steps) : 0.0,
                   s->phi, s->pressure, s->energy_ratio, s->particle_steps_per_second, format_duration(s->eta_seconds).c_str(),
-                  format_duration(now - static_cast<double>(s->updated)).c_str(), static_cast<long long>(s->pid));
+                  format_duration(now - static_cast<double>(s->updated)).c_str(), static_cast<long long>(s->pid),
+                  format_duration(s->wall_seconds).c_str());
     out += line;
   } else if (fs::exists(run / "status.toml")) {
     out += "  status.toml is unreadable\n";

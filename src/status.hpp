@@ -17,6 +17,9 @@ struct RunStatus {
   double energy_ratio = 0;
   double particle_steps_per_second = 0;
   double eta_seconds = 0;
+  // The run's wall time over all its sittings so far (a resume adds to the
+  // last status's, work lost to a kill included): what the run has cost.
+  double wall_seconds = 0;
   std::int64_t last_checkpoint_step = -1;
   std::int64_t pid = 0;
   std::int64_t updated = 0;  // unix time

@@ -18,6 +18,7 @@
 #include "src/checkpoint.hpp"
 #include "src/profile.hpp"
 #include "src/snapshots.hpp"
+#include "src/status.hpp"
 #include "tests/support.hpp"
 
 extern char** environ;
@@ -221,8 +222,13 @@ TEST_F(Resume, SigtermAndSigintCheckpointAndExitCleanly) {
     EXPECT_EQ(p.wait(), 0) << read_file(log);
     EXPECT_NE(read_file(dir / out / "log.txt").find("stopped by"), std::string::npos);
     EXPECT_NE(final_state(out).phase, Phase::Done);
+    const double first_sitting = read_status(dir / out).value().wall_seconds;
+    EXPECT_GT(first_sitting, 0);
     ASSERT_EQ(resume(out, 3), 0) << read_file(log);
     expect_same_run("reference", out);
+    // The status adds the sittings' wall times, and the last line says so.
+    EXPECT_GT(read_status(dir / out).value().wall_seconds, first_sitting);
+    EXPECT_NE(read_file(dir / out / "log.txt").find("(all sittings: "), std::string::npos) << read_file(dir / out / "log.txt");
   }
 }
 

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """Markdown tables comparing runs, from their RUN/summary.toml (`jamdem analyze`)
-and RUN/log.txt (wall time and speed of the last completed run or resume).
+and RUN/log.txt (wall time over the run's sittings, and the speed of the last).
 
     tools/summary_table.py RUN [RUN ...]
 
@@ -24,16 +24,21 @@ def fmt(x, spec):
     return "–" if x is None else format(x, spec)
 
 
+def seconds(duration):
+    """Seconds of a duration as the log writes it: 42s, 12m05s, 3h20m."""
+    parts = re.fullmatch(r"(?:(\d+)h)?(?:(\d+)m)?(?:([\d.]+)s)?", duration)
+    return sum(float(v or 0) * w for v, w in zip(parts.groups(), (3600, 60, 1)))
+
+
 def log_figures(run):
-    """(steps, wall seconds, particle-steps/s) from the last 'done:' line of log.txt."""
+    """(steps, wall seconds, particle-steps/s) from the last 'done:' line of
+    log.txt; the wall time of all the run's sittings where it names it (a
+    resumed run), else of the last."""
     done = [line for line in (run / "log.txt").read_text().splitlines() if "done:" in line]
     if not done:
         return None, None, None
-    m = re.search(r"done: (\d+) steps, \d+ rows in (\S+), (\S+) particle-steps/s", done[-1])
-    wall = m.group(2)
-    parts = re.fullmatch(r"(?:(\d+)h)?(?:(\d+)m)?(?:([\d.]+)s)?", wall)
-    seconds = sum(float(v or 0) * w for v, w in zip(parts.groups(), (3600, 60, 1)))
-    return int(m.group(1)), seconds, float(m.group(3))
+    m = re.search(r"done: (\d+) steps, \d+ rows in (\S+)(?: \(all sittings: (\S+)\))?, (\S+) particle-steps/s", done[-1])
+    return int(m.group(1)), seconds(m.group(3) or m.group(2)), float(m.group(4))
 
 
 def main():
