@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Is an event announced? The packing's elastic response at both ends of each wait.
 
-    tools/event_precursors.py DIR [DIR ...] [--out OUT] [--finished] [--modes-max-n 1000]
+    tools/event_precursors.py DIR [DIR ...] [--out OUT] [--finished] [--modes-max-n 1000] [--jobs 1]
 
 A wait is the strain between the end of one event and the start of the
 next, in one run. The engine writes a snapshot at both ends (snapshots.events,
@@ -36,6 +36,7 @@ and over those with at least 1% of the particles taking part), and
 OUT/event-precursors.png (NA_B against NA_A; lambda_B against lambda_A).
 """
 import argparse
+import multiprocessing
 import sys
 from math import comb
 from pathlib import Path
@@ -189,31 +190,35 @@ def median(values):
     return float(np.median(values)) if len(values) else np.nan
 
 
+def fmt(x, spec):
+    return format(x, spec) if np.isfinite(x) else "–"
+
+
 def inside_wait(waits):
     """The phi snapshots inside the waits, against the wait's start: a
-    softening that builds up across the wait, not only at its last row."""
-    mid = [dict(m, stable=w["lambda_A"] > 0) for w in waits for m in w["mid"]]
-    if not mid:
-        return "0"
+    softening that builds up across the wait, not only at its last row.
+    The medians of NA / NA_A and (where the start is stable) lambda /
+    lambda_A in the first and the second half of the wait, and Spearman's
+    rank correlation of NA / NA_A with s (nan under 8 snapshots)."""
+    mid = [dict(m, stable=w["lambda_A"] > 0) for w in waits for m in w["mid"] if np.isfinite(m["NA"])]
     half = lambda key, first: median(m[key] for m in mid if (m["s"] < 0.5) == first  # noqa: E731
                                      and (key == "NA" or m["stable"]))
-    text = (f"{len(mid)}; {half('NA', True):.3g} | {half('NA', False):.3g}; "
-            f"{half('lambda', True):.3g} | {half('lambda', False):.3g}")
-    if len(mid) >= 8:
-        rho, p_value = spearmanr([m["s"] for m in mid], [m["NA"] for m in mid])
-        text += f"; {rho:.2f} ({p_value:.1g})"
-    return text
+    rho, p_value = spearmanr([m["s"] for m in mid], [m["NA"] for m in mid]) if len(mid) >= 8 else (np.nan, np.nan)
+    return {"count": len(mid), "NA_first": half("NA", True), "NA_second": half("NA", False),
+            "lambda_first": half("lambda", True), "lambda_second": half("lambda", False),
+            "spearman": float(rho), "spearman_p": float(p_value)}
 
 
 def summarise(groups):
-    head = ("| rate | N | runs | waits | NA_B / NA_A median [95% over runs] | share NA_B > NA_A (p) "
-            "| NA_A, NA_B medians | lambda_A / k, lambda_B / k medians | share lambda_B < 0 "
+    head = ("| rate | N | runs | waits (left out: from an unjammed state) | NA_B / NA_A median [95% over runs] "
+            "| share NA_B > NA_A (p) | NA_A, NA_B medians | lambda_A / k, lambda_B / k medians | share lambda_B < 0 "
             "| overlap of the event with B's softest mode, A's, random (medians) | the same, events >= 1% of N "
-            "| phi snapshots inside the waits: count; NA / NA_A and lambda / lambda_A medians, first half of the "
-            "wait, second; rank corr. of NA / NA_A with the share of the wait gone by (p) |\n"
-            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n")
+            "| phi snapshots inside the waits | their NA / NA_A, first half of the wait / second (medians) "
+            "| their lambda / lambda_A, the same | rank corr. of NA / NA_A with the share of the wait gone by (p) |\n"
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n")
     lines, toml = [], []
-    for (rate, N), waits in by_size(groups):
+    for (rate, N), every in by_size(groups):
+        waits = [w for w in every if w["NA_A"] > 0 and np.isfinite(w["NA_B"])]  # A with a backbone: jammed
         if not waits:
             continue
         ratio = np.array([w["NA_B"] / w["NA_A"] for w in waits])
@@ -227,12 +232,18 @@ def summarise(groups):
         ov = {kind: (median(w[f"overlap_{kind}"] for w in waits), median(w[f"overlap_{kind}"] for w in large))
               for kind in ("B", "A", "random")}
         runs = len({w["run"] for w in waits})
-        lines.append(f"| {rate} | {N} | {runs} | {len(waits)} | {np.median(ratio):.3g} [{low:.3g}, {high:.3g}] | "
-                     f"{above / len(ratio):.2f} ({p_value:.1g}) | {median(w['NA_A'] for w in waits):.3g}, "
-                     f"{median(w['NA_B'] for w in waits):.3g} | {lam_A:.2e}, {lam_B:.2e} | {past_fold:.2f} | "
-                     f"{ov['B'][0]:.3f}, {ov['A'][0]:.3f}, {ov['random'][0]:.3f} | "
-                     f"{ov['B'][1]:.3f}, {ov['A'][1]:.3f}, {ov['random'][1]:.3f} ({len(large)}) | {inside_wait(waits)} |")
+        mid = inside_wait(waits)
+        lines.append(f"| {rate} | {N} | {runs} | {len(waits)} ({len(every) - len(waits)}) | {np.median(ratio):.3g} "
+                     f"[{low:.3g}, {high:.3g}] | {above / len(ratio):.2f} ({p_value:.1g}) | "
+                     f"{median(w['NA_A'] for w in waits):.3g}, {median(w['NA_B'] for w in waits):.3g} | "
+                     f"{fmt(lam_A, '.2e')}, {fmt(lam_B, '.2e')} | {fmt(past_fold, '.2f')} | "
+                     f"{fmt(ov['B'][0], '.3f')}, {fmt(ov['A'][0], '.3f')}, {ov['random'][0]:.3f} | "
+                     f"{fmt(ov['B'][1], '.3f')}, {fmt(ov['A'][1], '.3f')}, {ov['random'][1]:.3f} ({len(large)}) | "
+                     f"{mid['count']} | {fmt(mid['NA_first'], '.3g')} / {fmt(mid['NA_second'], '.3g')} | "
+                     f"{fmt(mid['lambda_first'], '.3g')} / {fmt(mid['lambda_second'], '.3g')} | "
+                     f"{fmt(mid['spearman'], '.2f')} ({fmt(mid['spearman_p'], '.1g')}) |")
         toml.append(f'[[group]]\nrate = "{rate}"\nN = {N}\nruns = {runs}\nwaits = {len(waits)}\n'
+                    f"waits_from_unjammed = {len(every) - len(waits)}\n"
                     f"NA_ratio_median = {toml_number(float(np.median(ratio)))}\n"
                     f"NA_ratio_interval = [{toml_number(low)}, {toml_number(high)}]\n"
                     f"share_NA_rises = {toml_number(above / len(ratio))}\nsign_test_p = {toml_number(p_value)}\n"
@@ -240,7 +251,8 @@ def summarise(groups):
                     f"share_past_fold = {toml_number(past_fold)}\n"
                     f"overlap_B = {toml_number(ov['B'][0])}\noverlap_A = {toml_number(ov['A'][0])}\n"
                     f"overlap_random = {toml_number(ov['random'][0])}\nlarge_events = {len(large)}\n"
-                    f"overlap_B_large = {toml_number(ov['B'][1])}\noverlap_A_large = {toml_number(ov['A'][1])}\n")
+                    f"overlap_B_large = {toml_number(ov['B'][1])}\noverlap_A_large = {toml_number(ov['A'][1])}\n"
+                    + "".join(f"inside_{k} = {toml_number(v) if isinstance(v, float) else v}\n" for k, v in mid.items()))
     return head + "\n".join(lines) + "\n", "\n".join(toml)
 
 
@@ -300,15 +312,16 @@ def main():
     parser.add_argument("--finished", action="store_true", help="only runs that have finished (summary.toml)")
     parser.add_argument("--modes-max-n", type=int, default=1000,
                         help="the softest modes (a sparse LU each) only for runs of at most this N (default 1000)")
+    parser.add_argument("--jobs", type=int, default=1, help="runs analysed at once, one process each (default 1)")
     args = parser.parse_args()
     try:
         runs = run_dirs(args.dirs, args.finished)
     except ValueError as e:
         sys.exit(f"error: {e}")
     groups = {}
-    for run in runs:
-        key, waits = run_waits(run, args.modes_max_n)
-        groups.setdefault(key, []).extend(waits)
+    with multiprocessing.Pool(args.jobs) as pool:  # a run a process: the LUs are single-threaded
+        for key, waits in pool.starmap(run_waits, [(run, args.modes_max_n) for run in runs]):
+            groups.setdefault(key, []).extend(waits)
     if not any(groups.values()):
         sys.exit("error: no wait with snapshots at both ends in " + ", ".join(args.dirs)
                  + " (the runs need events and snapshots.events = true)")
