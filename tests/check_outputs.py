@@ -11,7 +11,9 @@
     and each run figure's plotted lines and zoom window (tools/plot.py
     --dump-data) are the series' values and the window around the series'
     own first K < 1; the event field is drawn for the event with most
-    participants, in its snapshot's box.
+    participants, in its snapshot's box;
+  - tools/summary_table.py reads steps, wall time (all sittings of a
+    resumed run) and speed from a run's log.
 
 With --paraview, instead: ParaView's own reader (pvpython; Debian: paraview,
 python3-paraview) reads every time step as N points and N vertex cells with
@@ -222,7 +224,23 @@ def main():
         (plots / "pressure.json").write_text(json.dumps(data))
         expect(any("pressure.png" in p for p in figure_problems(run, plots)), "the check finds a wrong curve")
         print(f"tools/plot.py drew {len(list(plots.glob('*.png')))} figures, showing the series' values")
+        check_summary_table(source, run, tmp)
         check_campaign(binary, source, tmp)
+
+
+def check_summary_table(source, run, tmp):
+    """tools/summary_table.py's steps, wall time and speed from a run's log:
+    one sitting's, and all sittings' where a resumed run's last line names them."""
+    sys.path.insert(0, str(source / "tools"))
+    import summary_table
+    steps, wall, speed = summary_table.log_figures(run)
+    expect(steps > 0 and 0 < wall < 600 and speed > 0, f"summary_table reads the run's log: {steps} steps, {wall} s")
+    resumed = tmp / "resumed"
+    resumed.mkdir()
+    (resumed / "log.txt").write_text("done: 651410 steps, 152 rows in 9s (all sittings: 2h05m), 1.51e+07 "
+                                     "particle-steps/s, 343 neighbour rebuilds, 1 checkpoints in 0.01 s (0.11% of the wall time)\n")
+    figures = summary_table.log_figures(resumed)
+    expect(figures == (651410, 7500.0, 1.51e7), f"and a resumed run's wall time over its sittings: {figures}")
 
 
 def check_campaign(binary, source, tmp):
