@@ -320,7 +320,7 @@ def main():
         sys.exit(f"error: {e}")
     groups = {}
     with multiprocessing.Pool(args.jobs) as pool:  # a run a process: the LUs are single-threaded
-        for key, waits in pool.starmap(run_waits, [(run, args.modes_max_n) for run in runs]):
+        for key, waits in pool.starmap(run_waits, [(run, args.modes_max_n) for run in runs], chunksize=1):
             groups.setdefault(key, []).extend(waits)
     if not any(groups.values()):
         sys.exit("error: no wait with snapshots at both ends in " + ", ".join(args.dirs)
