@@ -276,6 +276,7 @@ def figure(groups, path):
     import matplotlib.pyplot as plt
     fig, (left, right) = plt.subplots(1, 2, figsize=(12, 4.8))
     for c, ((rate, N), waits) in enumerate(by_size(groups)):
+        waits = [w for w in waits if w["NA_A"] > 0]  # as in the summary: waits from a jammed state
         if not waits:
             continue
         label = f"{rate}, N = {N} ({len(waits)})"
