@@ -46,6 +46,7 @@ CampaignReport survey(const Campaign& c) {
       case RunState::Failed: ++t.failed; break;
       case RunState::Queued: ++t.queued; break;
     }
+    if (v.status) t.wall_seconds += v.status->wall_seconds;
     const double n = static_cast<double>(v.particles);
     t.particle_steps_done += n * steps_done(v);
     t.particle_steps_total += n * static_cast<double>(v.total_steps);
@@ -64,8 +65,8 @@ std::string status_table(const Campaign& c, const CampaignReport& report) {
   char line[1024];
   std::string out = "campaign " + c.dir.string() + " (plan " + c.plan + ", " + std::to_string(c.threads) +
                     " thread" + (c.threads == 1 ? "" : "s") + " per run)\n";
-  std::snprintf(line, sizeof line, "%-*s  %-8s %-16s %8s %6s %8s %8s  %s\n", static_cast<int>(width), "run", "state",
-                "phase", "phi", "%", "ETA", "requeues", "note");
+  std::snprintf(line, sizeof line, "%-*s  %-8s %-16s %8s %6s %8s %8s %8s  %s\n", static_cast<int>(width), "run", "state",
+                "phase", "phi", "%", "ETA", "wall", "requeues", "note");
   out += line;
   for (std::size_t i = 0; i < c.runs.size(); ++i) {
     const RunView& v = report.views[i];
@@ -74,22 +75,23 @@ std::string status_table(const Campaign& c, const CampaignReport& report) {
     if (note.size() > 160) note = note.substr(0, 157) + "...";
     char phi[32] = "-";
     if (has) std::snprintf(phi, sizeof phi, "%.5f", v.status->phi);
-    std::snprintf(line, sizeof line, "%-*s  %-8s %-16s %8s %6.1f %8s %8lld  %s\n", static_cast<int>(width),
+    std::snprintf(line, sizeof line, "%-*s  %-8s %-16s %8s %6.1f %8s %8s %8lld  %s\n", static_cast<int>(width),
                   c.runs[i].name.c_str(), state_name(v.state), has ? v.status->phase.c_str() : "-",
                   phi,
                   percent(v),
                   v.state == RunState::Running && has ? format_duration(v.status->eta_seconds).c_str() : "-",
+                  has && v.status->wall_seconds > 0 ? format_duration(v.status->wall_seconds).c_str() : "-",
                   static_cast<long long>(v.task.requeues), note.c_str());
     out += line;
   }
   const CampaignTotals& t = report.totals;
   std::snprintf(line, sizeof line,
                 "total: %d runs: %d done, %d running, %d stopped, %d failed, %d queued; %.1f%% of %.3g particle-steps; "
-                "%.3g particle-steps/s; ETA %s\n",
+                "%.3g particle-steps/s; ETA %s; %s of run wall time so far\n",
                 t.runs, t.done, t.running, t.stopped, t.failed, t.queued,
                 t.particle_steps_total > 0 ? 100 * t.particle_steps_done / t.particle_steps_total : 0.0,
                 t.particle_steps_total, t.particle_steps_per_second,
-                t.eta_seconds == 0 ? "-" : format_duration(t.eta_seconds).c_str());
+                t.eta_seconds == 0 ? "-" : format_duration(t.eta_seconds).c_str(), format_duration(t.wall_seconds).c_str());
   out += line;
   return out;
 }
@@ -114,6 +116,7 @@ std::string status_toml(const Campaign& c, const CampaignReport& report, bool js
       r.insert("phase", v.status->phase);
       r.insert("phi", v.status->phi);
       r.insert("particle_steps_per_second", v.status->particle_steps_per_second);
+      r.insert("wall_seconds", v.status->wall_seconds);
       if (v.state == RunState::Running) r.insert("eta_seconds", v.status->eta_seconds);
     }
     if (!v.task.error.empty()) r.insert("error", v.task.error);
@@ -131,7 +134,8 @@ std::string status_toml(const Campaign& c, const CampaignReport& report, bool js
                      {"queued", t.queued},
                      {"particle_steps_done", t.particle_steps_done},
                      {"particle_steps_total", t.particle_steps_total},
-                     {"particle_steps_per_second", t.particle_steps_per_second}};
+                     {"particle_steps_per_second", t.particle_steps_per_second},
+                     {"wall_seconds", t.wall_seconds}};
   if (std::isfinite(t.eta_seconds)) totals.insert("eta_seconds", t.eta_seconds);
   const toml::table all{{"campaign", toml::table{{"directory", c.dir.string()}, {"plan", c.plan}}},
                         {"totals", totals},

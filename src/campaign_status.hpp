@@ -14,6 +14,7 @@ struct CampaignTotals {
   double particle_steps_done = 0, particle_steps_total = 0;
   double particle_steps_per_second = 0;  // summed over the running runs
   double eta_seconds = 0;                // at that speed; inf when nothing runs
+  double wall_seconds = 0;               // the runs' wall time over all their sittings (RunStatus::wall_seconds)
 };
 
 struct CampaignReport {

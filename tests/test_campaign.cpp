@@ -14,6 +14,7 @@
 #include <toml++/toml.h>
 
 #include "src/campaign_dir.hpp"
+#include "src/campaign_status.hpp"
 #include "src/checkpoint.hpp"
 #include "src/run_directory.hpp"
 #include "tests/run_binary.hpp"
@@ -148,6 +149,13 @@ TEST_F(Campaigns, KilledTaskAndKilledPoolResumeByRerunningBitwise) {
             std::string::npos);
   status = jamdem("campaign status " + out.string() + " --json");
   EXPECT_NE(status.output.find("\"done\" : 4"), std::string::npos) << status.output;
+  // The runs' wall times over their sittings, the killed run's three included, and their sum.
+  const CampaignReport report = survey(read_campaign(out));
+  double runs = 0;
+  for (const RunView& v : report.views) runs += v.status.value().wall_seconds;
+  EXPECT_GT(runs, 0);
+  EXPECT_DOUBLE_EQ(report.totals.wall_seconds, runs);
+  EXPECT_NE(status.output.find("\"wall_seconds\""), std::string::npos) << status.output;
   EXPECT_TRUE(fs::exists(out / "ensemble.toml"));  // a finished campaign analyzes itself
   expect_runs_equal_to_single_runs();
 }
