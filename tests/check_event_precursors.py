@@ -53,12 +53,7 @@ def check_softest_mode(lr, ep):
     rng = np.random.default_rng(3)
     n, L, k = 60, 5.0, 1e5
     x, d = rng.uniform(0, L, (n, 3)), rng.uniform(1.0, 2.0, n)
-    i, j, rij, r, sigma = lr.contacts(x, d, L)
-    alive = lr.backbone(n, i, j)  # as the tool does: the rattlers' zero modes removed
-    keep = alive[i] & alive[j]
-    i, j, rij, r, sigma = i[keep], j[keep], rij[keep], r[keep], sigma[keep]
-    dofs = np.flatnonzero(np.repeat(alive, 3))
-    H = lr.hessian(n, i, j, rij, r, sigma, k)[dofs][:, dofs]
+    alive, (i, j, _, r, sigma), _, H, _ = lr.backbone_system(n, lr.contacts(x, d, L), k)  # as the tool: no rattlers
     nb = int(alive.sum())
     expect(nb > 40, f"{nb} of {n} particles on the backbone")
     values, vectors = np.linalg.eigh(H.toarray())
@@ -92,7 +87,7 @@ def check_engine(lr, ep, binary, tmp):
         k, density = float(f.attrs["stiffness"]), float(f.attrs["density"])
         n_events = len(f["events/phi_start"])
     from analysis_io import text
-    key, waits = ep.run_waits(run, 1000)
+    _, waits = ep.run_waits(run, 1000)
     expect(len(waits) >= 6, f"{len(waits)} waits between {n_events} events")
     with h5py.File(run / "series.h5", "r") as f:
         before, after = f["events/snapshot_before"][()], f["events/snapshot_after"][()]

@@ -49,7 +49,7 @@ from scipy.stats import spearmanr
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from analysis_io import rate_group, run_dirs, text, toml_number, write_summaries  # noqa: E402 (beside this script)
-from linear_response import backbone_response, by_size, contacts, hessian, nonaffine_response  # noqa: E402
+from linear_response import backbone_response, backbone_system, by_size, contacts, nonaffine_response  # noqa: E402
 
 LARGE = 0.01  # participant fraction from which an event counts as large
 
@@ -88,16 +88,13 @@ def response(snapshot, k, density, modes):
         x, d, L = f["position"][()], f["diameter"][()].reshape(-1), float(f.attrs["box_length"])
     n, m = len(d), density * np.pi / 6 * d ** 3
     touching = contacts(x, d, L)
-    du, alive, _ = nonaffine_response(n, touching, k)
+    system = backbone_system(n, touching, k)
+    du, alive, _ = nonaffine_response(n, touching, k, system)
     du_b = backbone_response(du, alive, m) if alive.any() else np.zeros((0, 3))
     out = {"NA": (m[alive][:, None] * du_b ** 2).sum() / (m.sum() * L ** 2 / 4), "alive": alive,
            "lambda": np.nan, "mode": None}
     if modes and alive.sum() > 4:
-        i, j, rij, r, sigma = touching
-        keep = alive[i] & alive[j]
-        dofs = np.flatnonzero(np.repeat(alive, 3))
-        i, j, rij, r, sigma = i[keep], j[keep], rij[keep], r[keep], sigma[keep]
-        H = hessian(n, i, j, rij, r, sigma, k)[dofs][:, dofs]
+        _, (i, j, _, r, sigma), dofs, H, _ = system
         lam, vector = softest_mode(H, k, contact_bound(n, i, j, r, sigma, k))
         mode = np.zeros(3 * n)
         mode[dofs] = vector
@@ -209,6 +206,11 @@ def inside_wait(waits):
             "spearman": float(rho), "spearman_p": float(p_value)}
 
 
+def from_jammed(waits):
+    """The waits whose start has a backbone (NA_A > 0): an unjammed start has no elastic response to compare."""
+    return [w for w in waits if w["NA_A"] > 0 and np.isfinite(w["NA_B"])]
+
+
 def summarise(groups):
     head = ("| rate | N | runs | waits (left out: from an unjammed state) | NA_B / NA_A median [95% over runs] "
             "| share NA_B > NA_A (p) | NA_A, NA_B medians | lambda_A / k, lambda_B / k medians | share lambda_B < 0 "
@@ -218,7 +220,7 @@ def summarise(groups):
             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n")
     lines, toml = [], []
     for (rate, N), every in by_size(groups):
-        waits = [w for w in every if w["NA_A"] > 0 and np.isfinite(w["NA_B"])]  # A with a backbone: jammed
+        waits = from_jammed(every)
         if not waits:
             continue
         ratio = np.array([w["NA_B"] / w["NA_A"] for w in waits])
@@ -276,7 +278,7 @@ def figure(groups, path):
     import matplotlib.pyplot as plt
     fig, (left, right) = plt.subplots(1, 2, figsize=(12, 4.8))
     for c, ((rate, N), waits) in enumerate(by_size(groups)):
-        waits = [w for w in waits if w["NA_A"] > 0]  # as in the summary: waits from a jammed state
+        waits = from_jammed(waits)  # as the summary counts them
         if not waits:
             continue
         label = f"{rate}, N = {N} ({len(waits)})"

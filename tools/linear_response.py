@@ -117,16 +117,25 @@ def affine_forces(n, i, j, rij, r, k):
     return Xi
 
 
-def nonaffine_response(n, touching, k):
-    """du/deps on the backbone (zero elsewhere) of n particles with contacts
-    `touching` (contacts()'s), the backbone mask and MINRES's relative residual."""
+def backbone_system(n, touching, k):
+    """The packing without rattlers, from contacts() of n particles: the
+    backbone mask, the backbone's contacts (i, j, r_ij, r, sigma), its degrees
+    of freedom (3 per particle, in particle order) and H and Xi on them."""
     i, j, rij, r, sigma = touching
     alive = backbone(n, i, j)
     keep = alive[i] & alive[j]
-    i, j, rij, r, sigma = i[keep], j[keep], rij[keep], r[keep], sigma[keep]
+    on = (i[keep], j[keep], rij[keep], r[keep], sigma[keep])
     dofs = np.flatnonzero(np.repeat(alive, 3))
-    H = hessian(n, i, j, rij, r, sigma, k)[dofs][:, dofs]
-    Xi = affine_forces(n, i, j, rij, r, k).reshape(-1)[dofs]
+    H = hessian(n, *on, k)[dofs][:, dofs]
+    Xi = affine_forces(n, *on[:4], k).reshape(-1)[dofs]
+    return alive, on, dofs, H, Xi
+
+
+def nonaffine_response(n, touching, k, system=None):
+    """du/deps on the backbone (zero elsewhere) of n particles with contacts
+    `touching` (contacts()'s), the backbone mask and MINRES's relative
+    residual; `system`: backbone_system()'s, where the caller has it."""
+    alive, _, dofs, H, Xi = system if system is not None else backbone_system(n, touching, k)
     solution = sla.minres(H, Xi, tol=1e-12, maxiter=50 * len(dofs))[0]
     du = np.zeros(3 * n)
     du[dofs] = solution
