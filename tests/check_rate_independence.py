@@ -11,7 +11,13 @@ Runs of N = 100 at three rates, written here as series.h5 files:
   - rate C (slowest), a branch of B's seed 1 at phi 0.65 that goes on as B
     does: the same state as B seed 1 only, so C pairs with B (dp 0.01 from
     0.65 on) and not with A, whose seed-1 run shares C's seed but not its
-    state.
+    state;
+  - a control: a branch of B's seed 1 at phi 0.64, at rate B, that follows
+    its parent to 1e-7 and parts from it at phi 0.66 (pressure x1.3 from
+    there): a pair of its own (B against B) that parts at 0.66, while the
+    one-state pairs above never part. It shares no state with C (branched
+    at another step). A second control, of B's seed 2, never parts; being
+    a repeat of its parent, neither control serves as another state's null.
 
 A directory without runs is refused with exit status 2.
 
@@ -30,14 +36,14 @@ N, ROW = 100, 1e-5
 RATES = {"A": -1e-4, "B": -1e-5, "C": -1e-6}
 
 
-def write_run(d, rate, seed, phi, p, events, branch_of=None):
+def write_run(d, rate, seed, phi, p, events, branch_of=None, branch_step=123):
     d.mkdir(parents=True)
     with h5py.File(d / "series.h5", "w") as f:
         a = f.attrs
         a["particles"], a["seed"], a["rate_label"], a["rate"] = N, seed, rate.encode(), RATES[rate]
         a["mean_diameter"], a["stiffness"] = 1.0, 1.0
         if branch_of is not None:
-            a["branch_of"], a["branch_step"] = str(branch_of).encode(), 123
+            a["branch_of"], a["branch_step"] = str(branch_of).encode(), branch_step
         s = f.create_group("series")
         s["phi"], s["pressure"] = phi, p
         s["coordination_nonrattler"] = np.where(p > 0, 6 + 100 * p, np.nan)
@@ -69,8 +75,15 @@ def main(source):
                 late = phi >= 0.65
                 write_run(tmp / "branch", "C", seed, phi[late], 1.01 * p[late], events[events >= 0.65] + 1e-6,
                           branch_of=tmp / "camp" / "runs" / "B-1")
+                late = phi >= 0.64
+                write_run(tmp / "control", "B", seed, phi[late], 1.01 * p[late] * np.where(phi[late] >= 0.66, 1.3, 1 + 1e-7),
+                          events[events >= 0.64], branch_of=tmp / "camp" / "runs" / "B-1", branch_step=456)
+            if seed == 2:
+                late = phi >= 0.64
+                write_run(tmp / "control-2", "B", seed, phi[late], 1.01 * p[late] * (1 + 1e-7), events[events >= 0.64],
+                          branch_of=tmp / "camp" / "runs" / "B-2", branch_step=789)
         out = tmp / "out"
-        r = subprocess.run([sys.executable, tool, tmp / "camp", tmp / "branch", "--out", out],
+        r = subprocess.run([sys.executable, tool, tmp / "camp", tmp / "branch", tmp / "control", tmp / "control-2", "--out", out],
                            capture_output=True, text=True)
         assert r.returncode == 0, r.stderr
         pairs = tomllib.loads((out / "summary.toml").read_text())["pair"]
@@ -83,16 +96,23 @@ def main(source):
         assert [p["seeds"] for p in same] == [[1, 1], [2, 2], [3, 3]], same
         for p in same:
             assert abs(p["dp"] - 0.01 / 1.005) < 1e-6, p
-            assert p["matched"] == 1.0 and p["agree"] == 1.0, p
+            assert p["matched"] == 1.0 and p["agree"] == 1.0 and p["parted"] != p["parted"], p  # never parts: nan
         other = select("A", "B", "other")
         assert len(other) == 6, other  # each B run against the two other seeds' A runs
         assert min(p["dp"] for p in other) > 0.05, other
         assert max(p["matched"] for p in other) < 0.5, other
+        assert all(p["parted"] < 0.65 for p in other), other
         bc = select("B", "C", "same")
         assert len(bc) == 1 and bc[0]["seeds"] == [1, 1], bc
         assert abs(bc[0]["window"][0] - 0.65) < 1e-9 and abs(bc[0]["dp"] - 0) < 1e-12, bc
         assert not select("A", "C", "same"), "a branch of B shares no state with A"
-        assert len(select("B", "C", "other")) == 2  # B seeds 2 and 3 against the branch
+        assert len(select("B", "C", "other")) == 2  # B seeds 2 and 3 against the branch, not control-2
+        control = select("B", "B", "same")
+        assert [p["seeds"] for p in control] == [[1, 1], [2, 2]], control
+        assert abs(control[0]["window"][0] - 0.64) < 1e-9 and abs(control[0]["parted"] - 0.66) <= ROW, control
+        assert control[1]["parted"] != control[1]["parted"] and control[1]["dp"] < 1e-6, control
+        assert len(select("B", "B", "other")) == 4  # each parent against the two other seeds' parents
+        assert "never" in r.stdout and "0.66000" in r.stdout, r.stdout
 
         r = subprocess.run([sys.executable, tool, tmp / "camp", "--finished"], capture_output=True, text=True)
         assert r.returncode == 2 and "no runs given" in r.stderr, r.stderr  # none has a summary.toml

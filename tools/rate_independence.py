@@ -29,7 +29,16 @@ exceeds --p-floor (jammed):
   agree   the share of the window's jammed rows where dp < 5%;
   matched the share of the slower run's events (started in the window, not
           truncated) with an event of the faster run starting within
-          --tolerance in phi.
+          --tolerance in phi;
+  parted  the first jammed phi where the two differ by dp >= 5% (none: they
+          never do).
+
+A branch and its parent at one rate make a control pair (the rates column
+reads the rate against itself): the same state and the same rate, so what
+they differ by is what the branch's restart alone changes (a branch from
+a snapshot starts a fresh cell sort and neighbour list at another step, so
+its forces are summed in another order: rounding), and how far the path
+amplifies it.
 
 Per rate pair it prints the same-state pairs and, for each, the
 different-state pairs of its slower run with every run at the faster rate
@@ -109,7 +118,9 @@ def compare(a, b, window, tolerance, p_floor):
     else:
         matched = float("nan")
     some = jammed.any()
+    apart = np.flatnonzero(jammed & (rel >= AGREE))
     return {"lo": float(lo), "hi": float(hi), "jammed_rows": int(jammed.sum()),
+            "parted": float(grid[apart[0]]) if len(apart) else float("nan"),
             "dp": float(np.median(rel[jammed])) if some else float("nan"),
             "dC": float(np.nanmedian(np.abs(Ca - Cb)[jammed])) if some else float("nan"),  # C* is nan without contacts
             "agree": float(np.mean(rel[jammed] < AGREE)) if some else float("nan"),
@@ -131,17 +142,22 @@ def same_state(a, b):
 def analyse(runs, window, tolerance, p_floor):
     """Same-state pairs and their different-state nulls, by N and (faster, slower) rate."""
     groups = {}
+    at_rate = {(r["dir"], r["rate"]) for r in runs}
+    # a branch at its parent's rate (a control) repeats its parent's path: no null of its own
+    repeats = {r["dir"] for r in runs if (r["parent"], r["rate"]) in at_rate}
     for a in runs:
         for b in runs:
-            if a["speed"] <= b["speed"] or not same_state(a, b):
+            if a["speed"] < b["speed"] or a["dir"] == b["dir"] or not same_state(a, b):
                 continue
+            if a["speed"] == b["speed"] and a["parent"] != b["dir"]:
+                continue  # at one rate only a branch against its parent, the control
             m = compare(a, b, window, tolerance, p_floor)
             if m is None or (m["jammed_rows"] == 0 and m["events_slow"] == 0):
                 continue  # no common window, or nothing in it to compare (both unjammed, no events)
             g = groups.setdefault((a["N"], a["rate"], b["rate"]), {"same": [], "other": []})
             g["same"].append(dict(m, seeds=(a["seed"], b["seed"])))
-            for c in runs:  # the null: the faster rate from another state, over the same window
-                if c["rate"] == a["rate"] and c["N"] == a["N"] and not same_state(c, b):
+            for c in runs:  # the null: the faster rate from another seed's state, over the same window
+                if c["rate"] == a["rate"] and c["N"] == a["N"] and c["seed"] != b["seed"] and c["dir"] not in repeats:
                     n = compare(c, b, (m["lo"], m["hi"]), tolerance, p_floor)
                     if n is not None and (n["jammed_rows"] > 0 or n["events_slow"] > 0):
                         g["other"].append(dict(n, seeds=(c["seed"], b["seed"])))
@@ -162,8 +178,8 @@ def fmt(x, digits=3):
 
 
 def report(results, tolerance):
-    lines = ["| N | rates | pair | seeds | phi window | dp | dC | agree | matched events |",
-             "|---:|---|---|---|---|---:|---:|---:|---:|"]
+    lines = ["| N | rates | pair | seeds | phi window | dp | dC | agree | matched events | parted at phi |",
+             "|---:|---|---|---|---|---:|---:|---:|---:|---:|"]
     for r in results:
         for kind in ("same", "other"):
             pairs = r[kind]
@@ -171,14 +187,16 @@ def report(results, tolerance):
                 lines.append(f"| {r['N']} | {r['fast']}/{r['slow']} | {'same state' if kind == 'same' else 'other state'} "
                              f"| {p['seeds'][0]}/{p['seeds'][1]} | {p['lo']:.4f}-{p['hi']:.4f} | {fmt(p['dp'])} "
                              f"| {fmt(p['dC'])} | {fmt(p['agree'], 2)} "
-                             f"| {fmt(p['matched'], 2)} ({p['events_slow']} / {p['events_fast']}) |")
+                             f"| {fmt(p['matched'], 2)} ({p['events_slow']} / {p['events_fast']}) "
+                             f"| {'never' if not np.isfinite(p['parted']) else format(p['parted'], '.5f')} |")
             if pairs:
                 lines.append(f"| {r['N']} | {r['fast']}/{r['slow']} | **{kind} state, median** | {len(pairs)} pair{'s' * (len(pairs) != 1)} | "
                              f"| **{fmt(median(pairs, 'dp'))}** | **{fmt(median(pairs, 'dC'))}** "
-                             f"| **{fmt(median(pairs, 'agree'), 2)}** | **{fmt(median(pairs, 'matched'), 2)}** |")
+                             f"| **{fmt(median(pairs, 'agree'), 2)}** | **{fmt(median(pairs, 'matched'), 2)}** | |")
     lines.append(f"\ndp, dC: medians over the jammed rows; agree: share of rows with dp < {AGREE:g}; "
                  f"matched: share of the slower run's events with one of the faster run's within {tolerance:g} in phi "
-                 f"(in brackets: the slower run's events / the faster run's).")
+                 f"(in brackets: the slower run's events / the faster run's); parted: the first jammed phi with "
+                 f"dp >= {AGREE:g}. A rate against itself: a branch against its parent (the control).")
     return "\n".join(lines)
 
 
@@ -191,7 +209,7 @@ def write_toml(results, path):
                            f"state = \"{kind}\"\nseeds = [{p['seeds'][0]}, {p['seeds'][1]}]\n"
                            f"window = [{p['lo']:.6f}, {p['hi']:.6f}]\njammed_rows = {p['jammed_rows']}\n"
                            + "".join(f"{k} = {p[k]:.6g}\n" if np.isfinite(p[k]) else f"{k} = nan\n"
-                                     for k in ("dp", "dC", "agree", "matched"))
+                                     for k in ("dp", "dC", "agree", "matched", "parted"))
                            + f"events_fast = {p['events_fast']}\nevents_slow = {p['events_slow']}\n")
     path.write_text("\n".join(out))
 
