@@ -23,8 +23,12 @@ rate_label attribute) of eight seeds each, events after a known phi_J:
 
 Each run also has an event before phi_J and a truncated one at its end
 (both left out), and one run a summary.toml whose phi_J is used instead of
-the series'. A directory without runs, and runs without events, are refused
-with a clear error.
+the series'. The participant fractions are uniform in [0.001, 0.5), so P's
+rate (2000 events per unit phi) keeps 98% of its events at 1% and 80% at
+10%. Two of P's run directories named alone with --window 0.66 0.68 count
+exactly their events that start in it, over 0.02 of strain each. A
+directory without runs, and runs without events, are refused with a clear
+error.
 
     tests/check_event_stats.py SOURCE_DIR
 """
@@ -167,6 +171,15 @@ def check_groups(groups, failures):
     check(abs(P["distance"]["mean_uniform_over_L"] - 0.4803) < 0.005, "uniform points: mean distance 0.480 L",
           failures)
 
+    rates = {r["least_participant_fraction"]: r for r in P["rate_by_size"]}
+    expected = 2000 * (PHI_TO - 2e-4 - PHI_JAM - 1e-3) / (PHI_TO - PHI_JAM)  # none in the first 1e-3 or last 2e-4
+    check(abs(rates[0.0]["value"] / expected - 1) < 0.1 and rates[0.0]["ci_low"] < rates[0.0]["value"] < rates[0.0]["ci_high"],
+          f"P: {rates[0.0]['value']:.0f} events per unit phi ~ {expected:.0f} (Poisson: 3% of 950 events)", failures)
+    share = [rates[f]["value"] / rates[0.0]["value"] for f in (0.01, 0.1)]
+    check(0.97 < share[0] < 0.99 and 0.76 < share[1] < 0.84,
+          f"P: {share[0]:.3f} of them with at least 1% of the particles (0.980), {share[1]:.3f} with 10% (0.802)",
+          failures)
+
     sizes = P["sizes"]
     check(2.9 < sizes["contacts_broken"]["value"] < 3.1 and 3.4 < sizes["contacts_made"]["value"] < 3.6
           and 0.48 < sizes["changed_no_contact"]["value"] < 0.52,
@@ -202,6 +215,24 @@ def check_groups(groups, failures):
     check(trig[0.25]["value"] < 0.2 and 0.8 < quiet[0.25]["value"] < 1.2,
           f"D: triggering ratio {trig[0.25]['value']:.3f} from the start, {quiet[0.25]['value']:.3f} ~ 1 from the end",
           failures)
+
+
+def check_window(source, campaign, tmp, failures):
+    runs = [campaign / "runs" / f"rate-P_seed-{seed}" for seed in (2, 3)]
+    r = run_tool(source, *runs, "--window", 0.66, 0.68, "--no-figures", "--bootstrap", 10, "--out", tmp / "window")
+    check(r.returncode == 0, "run directories and a window" + (f": {r.stderr}" if r.returncode else ""), failures)
+    if r.returncode:
+        return
+    g = tomllib.loads((tmp / "window" / "summary.toml").read_text())["group"][0]
+    inside = 0
+    for run in runs:
+        with h5py.File(run / "series.h5", "r") as f:
+            t = f["events/phi_start"][:]
+            inside += int(np.sum((t >= 0.66) & (t < 0.68) & (f["events/truncated"][:] == 0)))
+    rate = g["rate_by_size"][0]
+    check(g["runs"] == [run.name for run in runs] and g["events"] == inside and abs(rate["value"] - inside / 0.04) < 1e-9,
+          f"--window 0.66 0.68: {g['events']} events of the two runs ({inside} start in it), "
+          f"{rate['value']:.0f} per unit phi", failures)
 
 
 def check_errors(source, tmp, failures):
@@ -244,6 +275,7 @@ def main():
         groups = tomllib.loads((tmp / "finished" / "summary.toml").read_text())["group"] if r.returncode == 0 else []
         check([(g["group"]["rate_label"], len(g["runs"])) for g in groups] == [("P", 1)],
               "--finished: only the run with a summary.toml (P seed 1)", failures)
+        check_window(source, campaign, tmp, failures)
         check_errors(source, tmp, failures)
     if failures:
         sys.exit(f"{len(failures)} check(s) failed")

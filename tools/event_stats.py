@@ -1,11 +1,12 @@
 #!/usr/bin/python3
 """Event statistics over the seeds of jamdem campaigns: sizes, waiting strains, triggering.
 
-    tools/event_stats.py CAMPAIGN_DIR [CAMPAIGN_DIR ...] [--group-by KEY ...]
+    tools/event_stats.py DIR [DIR ...] [--group-by KEY ...] [--window LO HI]
                          [--out DIR] [--bootstrap 2000] [--seed 1] [--keep-truncated] [--finished]
 
-Reads every CAMPAIGN_DIR/runs/<name>/series.h5 (read-only, also while the
-campaign runs; with --finished only the runs with a summary.toml) and groups the runs by rate label and N (root attributes
+Reads every run of each DIR, a campaign directory (its runs/<name>/series.h5)
+or a run directory (series.h5), read-only, also while the
+campaign runs (with --finished only the runs with a summary.toml), and groups the runs by rate label and N (root attributes
 rate_label and particles), or by --group-by keys: a profile key such as
 protocol.rate (from the run's resolved profile.toml) or a root attribute of
 series.h5. Runs of several campaign directories in one group are pooled.
@@ -15,9 +16,16 @@ that start at or after the run's first jamming phi_J: [jamming] phi_J of
 RUN/summary.toml where it is there and finite, else where K = E_k/E_p first
 falls through 1, interpolated in log K (src/analysis.cpp, first_jamming).
 Truncated events (still in progress when the leg ended) are left out unless
---keep-truncated. Per group, with 95% bootstrap intervals that resample the
-runs (seeds) with replacement:
+--keep-truncated. With --window, only the events that start in [LO, HI),
+and each run's strain from phi_J is counted within it (to compare runs
+that cover different ranges, such as a branch over a window). Per group,
+with 95% bootstrap intervals that resample the runs (seeds) with replacement:
 
+0. the rate: events per unit phi after phi_J, all of them and those with
+   at least 1% and 10% of the particles taking part. The detector's K
+   threshold stands out further above a slower rate's quiet K, so it flags
+   smaller contact changes there; a size class above them is what compares
+   across rates;
 1. sizes: participant fraction, pressure drop (before - after) in p <d>/k_n
    and relative to the pressure before, C* drop, contacts broken and made
    (where the catalogue measured them) and the share of events that changed
@@ -40,7 +48,7 @@ runs (seeds) with replacement:
 
 Writes summary.toml, summary.md and per group <group>-distributions.png,
 <group>-waiting.png and <group>-distances.png into --out (default
-CAMPAIGN_DIR/event-stats/ of the first directory).
+DIR/event-stats/ of the first directory).
 """
 import argparse
 import math
@@ -54,6 +62,7 @@ import h5py
 import numpy as np
 
 WINDOWS = (0.1, 0.25, 0.5, 1.0)  # triggering windows, in units of the group's mean waiting strain
+SIZE_CLASSES = (0.0, 0.01, 0.1)  # least participant fraction of the events a rate counts
 DEFAULT_GROUP = ("rate_label", "particles")
 SERIES_FIELDS = ("step", "phi", "box_length", "energy_ratio", "leg")
 EVENT_FIELDS = ("start_step", "end_step", "phi_start", "phi_end", "pressure_before", "pressure_after",
@@ -103,8 +112,9 @@ def attribute(value):
     return value.decode() if isinstance(value, bytes) else value.item() if hasattr(value, "item") else value
 
 
-def load_run(run_dir, keep_truncated):
-    """One run's first-leg series, phi_J and the events that count, or None without rows."""
+def load_run(run_dir, keep_truncated, window=(-math.inf, math.inf)):
+    """One run's first-leg series, phi_J and the events that count (those starting in the window), or
+    None without rows."""
     with h5py.File(run_dir / "series.h5", "r", swmr=True) as f:
         attrs = {k: attribute(v) for k, v in f.attrs.items()}
         series, rows = read_table(f["series"], SERIES_FIELDS)
@@ -120,13 +130,15 @@ def load_run(run_dir, keep_truncated):
         phi_J, source = first_jamming(phi, K), "series"
     keep = events["leg"] == 0
     keep &= events["phi_start"] >= phi_J  # NaN phi_J (never jammed): none
+    keep &= (events["phi_start"] >= window[0]) & (events["phi_start"] < window[1])
     truncated = keep & (events["truncated"] == 1)
     if not keep_truncated:
         keep &= ~truncated
     order = np.argsort(events["phi_start"][keep], kind="stable")
     return {
         "name": run_dir.name, "dir": run_dir, "attrs": attrs, "phi_J": phi_J, "phi_J_source": source,
-        "phi_end": phi[-1], "scale": attrs["mean_diameter"] / attrs["stiffness"],  # p -> p <d>/k_n
+        "span": (max(phi_J, window[0]), min(phi[-1], window[1])),  # the strain the events are counted over
+        "phi_end": min(phi[-1], window[1]), "scale": attrs["mean_diameter"] / attrs["stiffness"],  # p -> p <d>/k_n
         "step": series["step"], "box_length": series["box_length"],
         "events": {name: events[name][keep][order] for name in EVENT_FIELDS},
         "truncated_skipped": 0 if keep_truncated else int(truncated.sum()),
@@ -160,9 +172,12 @@ def group_of(run, keys):
 
 
 def find_runs(campaigns):
-    """Every CAMPAIGN/runs/<name>/ with a series.h5; a clear error where there is none."""
+    """Every CAMPAIGN/runs/<name>/ with a series.h5, or the run directory named; a clear error where there is none."""
     found = []
     for campaign in campaigns:
+        if (Path(campaign) / "series.h5").is_file():
+            found.append(Path(campaign))
+            continue
         runs = sorted(p.parent for p in (Path(campaign) / "runs").glob("*/series.h5"))
         if not runs:
             raise StatsError(f"{campaign} holds no runs (no {campaign}/runs/<name>/series.h5)")
@@ -257,10 +272,23 @@ def ks_p_value(distance, n, draws, rng):
     return (far + 1) / (draws + 1)
 
 
+def strain(run):
+    lo, hi = run["span"]
+    return hi - lo if hi > lo else 0.0  # nan phi_J: the comparison is false, no strain
+
+
 def rate(run):
-    """Events per unit phi between phi_J and the run's last row."""
-    span = run["phi_end"] - run["phi_J"]
-    return len(run["events"]["phi_start"]) / span if span > 0 else math.nan
+    """Events per unit phi between phi_J and the run's last row (within the window)."""
+    return len(run["events"]["phi_start"]) / strain(run) if strain(run) > 0 else math.nan
+
+
+def pooled_rate(least_fraction):
+    """The runs' events of at least that participant fraction over their strain."""
+    def of(runs):
+        total = sum(strain(r) for r in runs)
+        n = sum(int(np.sum(r["events"]["participant_fraction"] >= least_fraction)) for r in runs)
+        return n / total if total > 0 else math.nan
+    return of
 
 
 def rate_between(run, since):
@@ -411,6 +439,9 @@ def group_stats(key, runs, args, rng):
            "truncated_skipped": sum(r["truncated_skipped"] for r in runs),
            "phi_J": [r["phi_J"] for r in runs], "phi_J_source": [r["phi_J_source"] for r in runs],
            "events_per_unit_phi": [rate(r) for r in runs]}
+    out["rate_by_size"] = [{"least_participant_fraction": f, "events": sum(
+        int(np.sum(r["events"]["participant_fraction"] >= f)) for r in runs)} | with_ci(runs, pooled_rate(f), args, rng)
+        for f in SIZE_CLASSES]
     if events == 0:
         return out
     out["sizes"] = size_stats(runs, args, rng)
@@ -466,6 +497,14 @@ def ci_text(s, spec=".3g"):
     return f"{s['value']:{spec}} [{s['ci_low']:{spec}}, {s['ci_high']:{spec}}]"
 
 
+def rate_table(g):
+    def name(f):
+        return "all" if f == 0 else f"at least {f:.0%} of the particles"
+    out = ["| events | per unit phi after phi_J [95% CI over seeds] | count |", "|---|---|---|"]
+    return out + [f"| {name(r['least_participant_fraction'])} | {ci_text(r, '.4g')} | {r['events']} |"
+                  for r in g["rate_by_size"]]
+
+
 def size_table(g):
     out = ["| size | mean [95% CI over seeds] | median |", "|---|---|---|"]
     return out + [f"| {k} | {ci_text(s)} | {s['median']:.3g} |" for k, s in g["sizes"].items()]
@@ -508,7 +547,7 @@ def markdown(groups, notes):
                 + ", ".join(f"{x:.4g}" for x in g["events_per_unit_phi"]), ""]
         if g["events"] == 0:
             continue
-        out += size_table(g) + [""] + waiting_table(g) + [""]
+        out += rate_table(g) + [""] + size_table(g) + [""] + waiting_table(g) + [""]
         if g["distance"]["pairs"]:
             out += distance_table(g["distance"]) + [""]
     return "\n".join(out)
@@ -600,14 +639,16 @@ def draw(groups, by_key, out, rng):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("campaigns", nargs="+", metavar="CAMPAIGN_DIR")
+    parser.add_argument("campaigns", nargs="+", metavar="DIR", help="campaign or run directories")
     parser.add_argument("--group-by", action="append", metavar="KEY",
                         help="profile key (protocol.rate) or series.h5 attribute; repeat for several "
                              "(default: rate_label and particles)")
-    parser.add_argument("--out", type=Path, help="output directory (default CAMPAIGN_DIR/event-stats)")
+    parser.add_argument("--out", type=Path, help="output directory (default DIR/event-stats of the first DIR)")
     parser.add_argument("--bootstrap", type=int, default=2000, help="bootstrap resamplings (default 2000)")
     parser.add_argument("--seed", type=int, default=1, help="seed of the bootstrap (default 1)")
     parser.add_argument("--keep-truncated", action="store_true", help="count truncated events too")
+    parser.add_argument("--window", nargs=2, type=float, default=(-math.inf, math.inf), metavar=("LO", "HI"),
+                        help="only the events starting in [LO, HI), over the strain within it")
     parser.add_argument("--no-figures", action="store_true", help="write the summaries only")
     parser.add_argument("--finished", action="store_true",
                         help="only the runs that have finished (a summary.toml): a running one would count as a "
@@ -615,7 +656,7 @@ def main(argv=None):
     args = parser.parse_args(argv)
     try:
         dirs = [d for d in find_runs(args.campaigns) if not args.finished or (d / "summary.toml").is_file()]
-        runs = [r for r in (load_run(d, args.keep_truncated) for d in dirs) if r]
+        runs = [r for r in (load_run(d, args.keep_truncated, args.window) for d in dirs) if r]
         if not runs:
             raise StatsError("no run has a row of series yet")
         by_key = {}
@@ -630,7 +671,9 @@ def main(argv=None):
     groups = [group_stats(key, rs, args, rng) for key, rs in by_key.items()]
     out = args.out or Path(args.campaigns[0]) / "event-stats"
     out.mkdir(parents=True, exist_ok=True)
-    notes = (f"first-leg events from phi_J on, {'with' if args.keep_truncated else 'without'} truncated ones; "
+    window = "" if args.window[0] == -math.inf and args.window[1] == math.inf else \
+        f" starting in phi [{args.window[0]:g}, {args.window[1]:g})"
+    notes = (f"first-leg events from phi_J on{window}, {'with' if args.keep_truncated else 'without'} truncated ones; "
              f"95% intervals from {args.bootstrap} resamplings of the runs (seed {args.seed})")
     write_toml(groups, out / "summary.toml", notes)
     (out / "summary.md").write_text(markdown(groups, notes))
