@@ -152,8 +152,9 @@ def run_waits(run, modes_max_n):
         for s in sorted((s for s in snapshots.values() if s["kind"] == "phi" and a_snap["step"] < s["step"] < b_snap["step"]),
                         key=lambda s: s["step"]):
             M = response(s["path"], k, density, modes)
-            mid.append({"s": (s["phi"] - a_snap["phi"]) / (b_snap["phi"] - a_snap["phi"]), "NA": M["NA"] / A["NA"],
-                        "lambda": M["lambda"] / A["lambda"]})
+            with np.errstate(invalid="ignore", divide="ignore"):  # 0/0 from an unjammed start, which from_jammed drops
+                mid.append({"s": (s["phi"] - a_snap["phi"]) / (b_snap["phi"] - a_snap["phi"]), "NA": M["NA"] / A["NA"],
+                            "lambda": M["lambda"] / A["lambda"]})
         waits.append({
             "run": run.name, "event": c, "phi_A": a_snap["phi"], "phi_B": b_snap["phi"],
             "size": float(e["participant_fraction"][c]), "NA_A": A["NA"], "NA_B": B["NA"],
