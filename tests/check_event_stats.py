@@ -235,6 +235,17 @@ def check_window(source, campaign, tmp, failures):
           f"{rate['value']:.0f} per unit phi", failures)
 
 
+def check_quasistatic(source, tmp, failures):
+    run = tmp / "aqs" / "runs" / "seed-1"
+    write_run(run, "P", 1, events=True)
+    with h5py.File(run / "series.h5", "r+") as f:
+        f.attrs["driving"], f.attrs["rate_label"] = "quasistatic", "S"  # a quasi-static profile keeps its unused rate
+    r = run_tool(source, tmp / "aqs", "--no-figures", "--bootstrap", 10)
+    groups = tomllib.loads((tmp / "aqs" / "event-stats" / "summary.toml").read_text())["group"] if r.returncode == 0 else []
+    check([g["group"]["rate_label"] for g in groups] == ["AQS"], "a quasi-static run is grouped as AQS, not by its rate label",
+          failures)
+
+
 def check_errors(source, tmp, failures):
     empty = tmp / "empty"
     empty.mkdir()
@@ -276,6 +287,7 @@ def main():
         check([(g["group"]["rate_label"], len(g["runs"])) for g in groups] == [("P", 1)],
               "--finished: only the run with a summary.toml (P seed 1)", failures)
         check_window(source, campaign, tmp, failures)
+        check_quasistatic(source, tmp, failures)
         check_errors(source, tmp, failures)
     if failures:
         sys.exit(f"{len(failures)} check(s) failed")

@@ -7,7 +7,7 @@
 Reads every run of each DIR, a campaign directory (its runs/<name>/series.h5)
 or a run directory (series.h5), read-only, also while the
 campaign runs (with --finished only the runs with a summary.toml), and groups the runs by rate label and N (root attributes
-rate_label and particles), or by --group-by keys: a profile key such as
+rate_label and particles; AQS for a quasi-static run), or by --group-by keys: a profile key such as
 protocol.rate (from the run's resolved profile.toml) or a root attribute of
 series.h5. Runs of several campaign directories in one group are pooled.
 
@@ -60,6 +60,9 @@ from pathlib import Path
 
 import h5py
 import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from analysis_io import rate_group  # noqa: E402 (beside this script)
 
 WINDOWS = (0.1, 0.25, 0.5, 1.0)  # triggering windows, in units of the group's mean waiting strain
 SIZE_CLASSES = (0.0, 0.01, 0.1)  # least participant fraction of the events a rate counts
@@ -163,6 +166,8 @@ def group_of(run, keys):
     values = []
     for key in keys:
         value = profile_value(run["dir"], key) if "." in key else None
+        if key == "rate_label":
+            value = rate_group(run["attrs"])  # AQS for a quasi-static run, whose rate_label is the profile's unused rate
         if value is None:
             value = run["attrs"].get(key)
         if value is None:
