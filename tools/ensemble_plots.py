@@ -118,7 +118,7 @@ def draw_ensembles(plt, ensembles, load_run, out, window=None, name="ensemble.pn
             continue
         keep = slice(None)
         color = f"C{k % 10}"
-        label = f"{e['name']} ({len(e['runs'])} seeds)"
+        label = f"{e['name']} ({len(e['runs'])} seed{'s' * (len(e['runs']) != 1)})"
         for q, ax, log, ylabel in panels:
             mean, low, high = mean_band(curves[q], log)
             ax.plot(grid[keep], mean[keep], color=color, label=label)
