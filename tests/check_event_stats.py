@@ -251,6 +251,9 @@ def check_errors(source, tmp, failures):
     empty.mkdir()
     r = run_tool(source, empty)
     check(r.returncode != 0 and "holds no runs" in r.stderr, f"no runs: refused ({r.stderr.strip()})", failures)
+    r = run_tool(source, empty, "--window", 0.66, 0.65)
+    check(r.returncode == 2 and "LO must lie below HI" in r.stderr, f"a reversed window: refused ({r.stderr.strip()})",
+          failures)
     quiet = tmp / "quiet"
     write_run(quiet / "runs" / "seed-1", "P", 1, events=False)
     r = run_tool(source, quiet, "--out", tmp / "quiet-out")

@@ -117,6 +117,9 @@ def main(source):
         r = subprocess.run([sys.executable, tool, tmp / "camp", "--finished"], capture_output=True, text=True)
         assert r.returncode == 2 and "no runs given" in r.stderr, r.stderr  # none has a summary.toml
 
+        r = subprocess.run([sys.executable, tool, tmp / "camp", "--window", "0.66", "0.65"], capture_output=True, text=True)
+        assert r.returncode == 2 and "LO must lie below HI" in r.stderr, r.stderr
+
         (tmp / "empty").mkdir()
         r = subprocess.run([sys.executable, tool, tmp / "empty"], capture_output=True, text=True)
         assert r.returncode == 2 and "neither a run directory" in r.stderr, r.stderr

@@ -659,6 +659,8 @@ def main(argv=None):
                         help="only the runs that have finished (a summary.toml): a running one would count as a "
                              "seed with the events it has so far")
     args = parser.parse_args(argv)
+    if not args.window[0] < args.window[1]:
+        parser.error(f"--window {args.window[0]:g} {args.window[1]:g}: LO must lie below HI (as in --window 0.645 0.66)")
     try:
         dirs = [d for d in find_runs(args.campaigns) if not args.finished or (d / "summary.toml").is_file()]
         runs = [r for r in (load_run(d, args.keep_truncated, args.window) for d in dirs) if r]

@@ -244,6 +244,8 @@ def main(argv=None):
                     help="only the runs that have finished (with a summary.toml), not those still running")
     ap.add_argument("--out", default="rate-independence")
     args = ap.parse_args(argv)
+    if not args.window[0] < args.window[1]:
+        ap.error(f"--window {args.window[0]:g} {args.window[1]:g}: LO must lie below HI (as in --window 0.65 0.652)")
     try:
         results = analyse([load_run(d) for d in runs_of(args.dirs, args.finished)], args.window, args.tolerance, args.p_floor)
     except RateError as e:
