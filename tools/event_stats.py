@@ -62,7 +62,7 @@ import h5py
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from analysis_io import rate_group  # noqa: E402 (beside this script)
+from analysis_io import rate_group, run_dirs  # noqa: E402 (beside this script)
 
 WINDOWS = (0.1, 0.25, 0.5, 1.0)  # triggering windows, in units of the group's mean waiting strain
 SIZE_CLASSES = (0.0, 0.01, 0.1)  # least participant fraction of the events a rate counts
@@ -140,8 +140,8 @@ def load_run(run_dir, keep_truncated, window=(-math.inf, math.inf)):
     order = np.argsort(events["phi_start"][keep], kind="stable")
     return {
         "name": run_dir.name, "dir": run_dir, "attrs": attrs, "phi_J": phi_J, "phi_J_source": source,
-        "span": (max(phi_J, window[0]), min(phi[-1], window[1])),  # the strain the events are counted over
-        "phi_end": min(phi[-1], window[1]), "scale": attrs["mean_diameter"] / attrs["stiffness"],  # p -> p <d>/k_n
+        "phi_from": max(phi_J, window[0]), "phi_end": min(phi[-1], window[1]),  # the strain the events count over
+        "scale": attrs["mean_diameter"] / attrs["stiffness"],  # p -> p <d>/k_n
         "step": series["step"], "box_length": series["box_length"],
         "events": {name: events[name][keep][order] for name in EVENT_FIELDS},
         "truncated_skipped": 0 if keep_truncated else int(truncated.sum()),
@@ -177,15 +177,15 @@ def group_of(run, keys):
 
 
 def find_runs(campaigns):
-    """Every CAMPAIGN/runs/<name>/ with a series.h5, or the run directory named; a clear error where there is none."""
+    """The runs of each campaign or run directory (analysis_io.run_dirs); a clear error where there is none."""
     found = []
     for campaign in campaigns:
-        if (Path(campaign) / "series.h5").is_file():
-            found.append(Path(campaign))
-            continue
-        runs = sorted(p.parent for p in (Path(campaign) / "runs").glob("*/series.h5"))
+        try:
+            runs = run_dirs([campaign])
+        except ValueError:
+            runs = []
         if not runs:
-            raise StatsError(f"{campaign} holds no runs (no {campaign}/runs/<name>/series.h5)")
+            raise StatsError(f"{campaign} holds no runs (no {campaign}/series.h5, no {campaign}/runs/<name>/series.h5)")
         found += runs
     return found
 
@@ -278,8 +278,8 @@ def ks_p_value(distance, n, draws, rng):
 
 
 def strain(run):
-    lo, hi = run["span"]
-    return hi - lo if hi > lo else 0.0  # nan phi_J: the comparison is false, no strain
+    span = run["phi_end"] - run["phi_from"]
+    return span if span > 0 else 0.0  # nan phi_J (never jammed): no strain
 
 
 def rate(run):
@@ -287,12 +287,16 @@ def rate(run):
     return len(run["events"]["phi_start"]) / strain(run) if strain(run) > 0 else math.nan
 
 
+def count_at_least(runs, least_fraction):
+    """The runs' events with at least that participant fraction."""
+    return sum(int(np.sum(r["events"]["participant_fraction"] >= least_fraction)) for r in runs)
+
+
 def pooled_rate(least_fraction):
     """The runs' events of at least that participant fraction over their strain."""
     def of(runs):
         total = sum(strain(r) for r in runs)
-        n = sum(int(np.sum(r["events"]["participant_fraction"] >= least_fraction)) for r in runs)
-        return n / total if total > 0 else math.nan
+        return count_at_least(runs, least_fraction) / total if total > 0 else math.nan
     return of
 
 
@@ -444,9 +448,8 @@ def group_stats(key, runs, args, rng):
            "truncated_skipped": sum(r["truncated_skipped"] for r in runs),
            "phi_J": [r["phi_J"] for r in runs], "phi_J_source": [r["phi_J_source"] for r in runs],
            "events_per_unit_phi": [rate(r) for r in runs]}
-    out["rate_by_size"] = [{"least_participant_fraction": f, "events": sum(
-        int(np.sum(r["events"]["participant_fraction"] >= f)) for r in runs)} | with_ci(runs, pooled_rate(f), args, rng)
-        for f in SIZE_CLASSES]
+    out["rate_by_size"] = [{"least_participant_fraction": f, "events": count_at_least(runs, f)}
+                           | with_ci(runs, pooled_rate(f), args, rng) for f in SIZE_CLASSES]
     if events == 0:
         return out
     out["sizes"] = size_stats(runs, args, rng)
