@@ -12,6 +12,7 @@
 #include <chrono>
 #include <cstring>
 #include <fstream>
+#include <optional>
 #include <random>
 #include <thread>
 
@@ -51,6 +52,11 @@ checkpoint_every_steps = 400
 
 struct Process {
   pid_t pid = -1;
+  // Whether it still runs (an exited one is left for wait() to reap).
+  bool running() const {
+    siginfo_t info{};
+    return waitid(P_PID, pid, &info, WEXITED | WNOHANG | WNOWAIT) == 0 && info.si_pid == 0;
+  }
   int wait() {
     int status = 0;
     waitpid(pid, &status, 0);
@@ -86,10 +92,18 @@ std::string read_file(const fs::path& p) {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
-// Wait until a run's log.txt holds `text` (at most 30 s).
-void wait_for(const fs::path& run, const std::string& text) {
-  for (int k = 0; k < 3000 && read_file(run / "log.txt").find(text) == std::string::npos; ++k)
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+// Poll until `done()` holds or `p` has exited. No cap in wall time: on a
+// loaded machine (the sanitized binary beside the rest of the suite) a run
+// went 20x slower than alone, past every fixed cap tried; a run that hangs
+// is ctest's timeout to catch.
+template <class Done>
+void wait_until(const Process& p, Done done) {
+  while (!done() && p.running()) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+}
+
+// Until the run of `p` has written `text` into its log.txt (or has ended).
+void wait_for(const Process& p, const fs::path& run, const std::string& text) {
+  wait_until(p, [&] { return read_file(run / "log.txt").find(text) != std::string::npos; });
 }
 
 class Resume : public ::testing::Test {
@@ -109,13 +123,14 @@ class Resume : public ::testing::Test {
   int resume(const std::string& out, int threads) {
     return start({"resume", (dir / out).string()}, threads, log).wait();
   }
-  // The leg of a running run's newest checkpoint (published atomically), -1 before the first.
-  std::int64_t final_leg_or_minus_one(const std::string& out) {
+  // A running run's newest checkpoint (published atomically), none before the first.
+  std::optional<State> newest_checkpoint(const std::string& out) {
     try {
       const auto checkpoints = list_checkpoints(dir / out);
-      return checkpoints.empty() ? -1 : read_checkpoint(checkpoints.front(), read_file(dir / out / "profile.toml")).leg;
+      if (checkpoints.empty()) return std::nullopt;
+      return read_checkpoint(checkpoints.front(), read_file(dir / out / "profile.toml"));
     } catch (const std::exception&) {
-      return -1;  // pruned between the listing and the read
+      return std::nullopt;  // pruned between the listing and the read
     }
   }
   // The final particles of a run, from its last checkpoint.
@@ -177,11 +192,12 @@ TEST_F(Resume, ACycleKilledWhileUnloadingResumesBitwise) {
   std::ofstream(profile) << cycle << "[[protocol.legs]]\nphi = 0.70\n[[protocol.legs]]\nphi = 0.64\n";
   ASSERT_EQ(run("reference", 1), 0) << read_file(log);
   Process p = start({"run", profile.string(), "--out", (dir / "victim").string()}, 2, log);
-  wait_for(dir / "victim", "leg 2 of 2");
-  // Then until a checkpoint of the unloading leg exists (a fixed wait was too
-  // short for the sanitized binary on a loaded machine), and a little more.
-  for (int k = 0; k < 1500 && final_leg_or_minus_one("victim") < 1; ++k)
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  wait_for(p, dir / "victim", "leg 2 of 2");
+  // Then until a checkpoint of the unloading leg exists, and a little more.
+  wait_until(p, [&] {
+    const auto newest = newest_checkpoint("victim");
+    return newest && newest->leg >= 1;
+  });
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
   ASSERT_EQ(::kill(p.pid, SIGKILL), 0);
   ASSERT_EQ(p.wait(), 128 + SIGKILL) << "the run ended before the kill: unloading is too short for this test";
@@ -201,8 +217,11 @@ TEST_F(Resume, AQuasistaticRunKilledMidMinimisationResumesBitwise) {
   std::ofstream(profile) << aqs << "[quasistatic]\ndphi = 1e-3\n";
   ASSERT_EQ(run("reference", 1), 0) << read_file(log);
   Process p = start({"run", profile.string(), "--out", (dir / "victim").string()}, 2, log);
-  wait_for(dir / "victim", "leg 1 of 1");
-  std::this_thread::sleep_for(std::chrono::milliseconds(700));
+  wait_until(p, [&] {
+    const auto newest = newest_checkpoint("victim");
+    return newest && newest->phase == Phase::Compression && newest->fire.iterations > 0;
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
   ASSERT_EQ(::kill(p.pid, SIGKILL), 0);
   ASSERT_EQ(p.wait(), 128 + SIGKILL) << "the run ended before the kill: the compression is too short for this test";
   const State killed = final_state("victim");
@@ -217,7 +236,7 @@ TEST_F(Resume, SigtermAndSigintCheckpointAndExitCleanly) {
   for (int signal : {SIGTERM, SIGINT}) {
     const std::string out = signal == SIGTERM ? "term" : "int";
     Process p = start({"run", profile.string(), "--out", (dir / out).string()}, 2, log);
-    wait_for(dir / out, "phase compression");
+    wait_for(p, dir / out, "phase compression");
     ::kill(p.pid, signal);
     EXPECT_EQ(p.wait(), 0) << read_file(log);
     EXPECT_NE(read_file(dir / out / "log.txt").find("stopped by"), std::string::npos);
@@ -236,7 +255,7 @@ TEST_F(Resume, CorruptedOrTruncatedNewestCheckpointFallsBackToThePrevious) {
   ASSERT_EQ(run("reference"), 0) << read_file(log);
   for (const std::string damage : {"garble", "truncate", "size"}) {
     Process p = start({"run", profile.string(), "--out", (dir / damage).string()}, 2, log);
-    wait_for(dir / damage, "phase compression");
+    wait_for(p, dir / damage, "phase compression");
     ::kill(p.pid, SIGKILL);
     p.wait();
     // Two, or three when the kill fell between publishing the newest and
@@ -269,7 +288,7 @@ TEST_F(Resume, CorruptedOrTruncatedNewestCheckpointFallsBackToThePrevious) {
 
 TEST_F(Resume, NoIntactCheckpointIsAClearErrorAndDeletesNothing) {
   Process p = start({"run", profile.string(), "--out", (dir / "broken").string()}, 2, log);
-  wait_for(dir / "broken", "phase relax");
+  wait_for(p, dir / "broken", "phase relax");
   ::kill(p.pid, SIGKILL);
   p.wait();
   const auto checkpoints = list_checkpoints(dir / "broken");
@@ -297,7 +316,7 @@ TEST_F(Resume, ARunStoppedBeforeItsFirstCheckpointSaysSo) {
 TEST_F(Resume, ADamagedSeriesIsRestoredFromTheCopyOfTheLastCheckpoint) {
   ASSERT_EQ(run("reference"), 0) << read_file(log);
   Process p = start({"run", profile.string(), "--out", (dir / "torn").string()}, 2, log);
-  wait_for(dir / "torn", "[compression]");
+  wait_for(p, dir / "torn", "[compression]");
   ::kill(p.pid, SIGKILL);
   p.wait();
   // What a write cut short by the kill can leave: a file HDF5 cannot read.
@@ -312,7 +331,7 @@ TEST_F(Resume, ADamagedSeriesIsRestoredFromTheCopyOfTheLastCheckpoint) {
 
 TEST_F(Resume, OneWriterPerRunDirectory) {
   Process p = start({"run", profile.string(), "--out", (dir / "busy").string()}, 1, log);
-  wait_for(dir / "busy", "phase mix");
+  wait_for(p, dir / "busy", "phase mix");
   const fs::path second_log = dir / "second.txt";
   EXPECT_NE(start({"resume", (dir / "busy").string()}, 1, second_log).wait(), 0);
   EXPECT_NE(start({"run", profile.string(), "--overwrite", "--out", (dir / "busy").string()}, 1, second_log).wait(), 0);
@@ -320,8 +339,7 @@ TEST_F(Resume, OneWriterPerRunDirectory) {
       << read_file(second_log);
   // "phase mix" is logged just before the step-0 checkpoint: kill only once
   // it exists, so that there is something to resume.
-  for (int k = 0; k < 3000 && list_checkpoints(dir / "busy").empty(); ++k)
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  wait_until(p, [&] { return !list_checkpoints(dir / "busy").empty(); });
   ::kill(p.pid, SIGKILL);  // leaves a stale lock file behind
   p.wait();
   EXPECT_TRUE(fs::exists(dir / "busy" / "lock"));
