@@ -141,6 +141,8 @@ double run_bench(const Profile& profile, const BenchOptions& o) {
   std::printf("kernels: %s\n", isa_in_use().c_str());
   std::printf("neighbour-list entries per particle: %.2f, rebuilds per 1000 steps: %.2f\n",
               res.list_entries_per_particle, 1000.0 * static_cast<double>(res.rebuilds) / static_cast<double>(o.steps));
+  std::printf("neighbour skin at the end: %.3g <d> (the profile's, the thinnest the engine uses: %.3g)\n", res.skin,
+              profile.numerics.skin);
   std::printf("particle-steps/s: %.4g\n", median);
   std::printf("ns per particle-step per core: %.2f\n", 1e9 * threads / median);
   std::printf("projected XXXS campaign (phi 0.60 -> 0.70, %.3g steps) at this N: %.1f h\n", xxxs_steps,

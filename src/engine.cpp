@@ -30,8 +30,9 @@ Engine::Engine(const Profile& profile, State& state)
       background_viscosity_(profile.scene.material.background_viscosity),
       growth_(profile.protocol.driving == "growth"),
       dt_(phase_dt(profile, state.phase)),
-      skin_(profile.numerics.skin * profile.scene.mean_diameter),
-      range_(*std::max_element(state.particles.diameter.begin(), state.particles.diameter.end()) + skin_) {
+      skin_rule_(profile.numerics.skin * profile.scene.mean_diameter, profile.scene.mean_diameter),
+      largest_diameter_(*std::max_element(state.particles.diameter.begin(), state.particles.diameter.end())),
+      range_(largest_diameter_ + skin_rule_.floor()) {
   velocity_.resize(state.particles.size());
 }
 
@@ -120,16 +121,35 @@ void Engine::run(std::int64_t count, bool measure_last) {
       // A list built by another team (the thread count changed) has the
       // other team's shares and ghosts: build it again (no bit depends on
       // when lists are built).
-      if (list_.builds == 0 || threads_.team != team || republish_ || 2 * moved >= list_.displacement_margin(L)) {
+      // The skin of the next list (src/skin_rule.hpp) follows how fast this
+      // one is used up: by the shrinking box and the displacements. Every
+      // thread computes it from the same values: the same decisions.
+      const double margin = list_.displacement_margin(L);
+      const std::int64_t age = state_.step + k - built_at_step_;
+      const double left = margin - 2 * moved;
+      const double use = std::max(list_.skin - left, 0.0) / static_cast<double>(std::max<std::int64_t>(age, 1));
+      const bool used_up = list_.builds > 0 && left <= 0;
+      const bool too_thick =
+          list_.builds > 0 && age >= SkinRule::kAge && skin_rule_.worth_thinning(list_.skin, left, use);
+      // A box shrunk below twice a thick list's range: built again, thinner.
+      const bool outgrown = list_.builds > 0 && L < 2 * (largest_diameter_ + list_.skin);
+      if (list_.builds == 0 || threads_.team != team || republish_ || used_up || too_thick || outgrown) {
+        double skin = used_up || too_thick ? skin_rule_.skin_for(use) : list_.builds > 0 ? list_.skin : skin_rule_.floor();
+        // The cell search needs the box to exceed twice the range; with the
+        // profile's skin it does (checked above). A thicker skin keeps a
+        // tenth of L to spare, so that a shrinking box does not outgrow it
+        // again at the next step.
+        skin = std::max(std::min(skin, 0.45 * L - largest_diameter_), skin_rule_.floor());
         std::vector<double> busy(static_cast<std::size_t>(team));
         for (int t = 0; t < team; ++t) busy[static_cast<std::size_t>(t)] = tallies_[static_cast<std::size_t>(t)].busy;
-        rebuild_neighbours(state_.particles, L, skin_, grid_, list_, threads_, &busy);
+        rebuild_neighbours(state_.particles, L, skin, grid_, list_, threads_, &busy);
         mine.busy = 0;
         packed_.resize(state_.particles, threads_, buffer);  // this team's records, its exports published
 #pragma omp single
         {
           contacts_.resize(state_.particles.size(), list_.entries());
           republish_ = false;  // every thread has taken the decision (the build has barriers)
+          built_at_step_ = state_.step + k;
         }
         moved2 = 0;
       }

@@ -30,6 +30,7 @@
 #include "kernels/integrate.hpp"
 #include "kernels/neighbours.hpp"
 #include "kernels/team_barrier.hpp"
+#include "src/skin_rule.hpp"
 #include "src/phase_plan.hpp"
 #include "src/profile.hpp"
 #include "src/state.hpp"
@@ -94,7 +95,8 @@ class Engine {
   bool growth_;
   double dt_;
   bool republish_ = false;  // change_dt: the published records hold the old displacements
-  double skin_;
+  SkinRule skin_rule_;
+  std::int64_t built_at_step_ = 0;  // the last list's build
   CellGrid grid_;
   NeighbourList list_;
   Decomposition threads_;     // the team's shares, ghosts and exports, built with the list
@@ -102,7 +104,8 @@ class Engine {
   PackedParticles packed_;  // the force pass's per-thread records, sized at each list build
   ContactMeasurements contacts_;
   Velocities velocity_;
-  double range_;          // largest interaction range, sigma_max + skin
+  double largest_diameter_;
+  double range_;          // largest interaction range with the profile's skin (the thinnest), sigma_max + skin
   double moved2_ = 0;     // largest squared reduced displacement since the build
   // What each thread's integration reports, a cache line per thread (each
   // writes its own every step, all read all).

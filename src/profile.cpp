@@ -60,8 +60,9 @@ const Key kKeys[] = {
     {"numerics.prepare_dt_over_tc", Kind::Real, "",
      "time step of the preparation (mix, fast compression, relax) as a fraction of t_c (default: dt_over_tc)"},
     {"numerics.skin", Kind::Real, "",
-     "neighbour-list skin, in units of <d>; changes no result, only the speed (default: what measured fastest at "
-     "the fastest leg's rate: 0.1 at S and XS, 0.05 at XXS, 0.03 slower; 0.1 for quasi-static driving)"},
+     "neighbour-list skin, in units of <d>: the thinnest the engine uses, thickened where lists are used up fast "
+     "(src/skin_rule.hpp); changes no result, only the speed (default: what measured fastest at the fastest leg's "
+     "rate: 0.1 at S and XS, 0.05 at XXS, 0.03 slower; 0.1 for quasi-static driving)"},
     {"numerics.force_dt", Kind::Boolean, "false", "allow dt beyond the stability limit (0.184 t_c)"},
     {"output.every_phi", Kind::Real, "1e-4", "time-series row every this change of phi"},
     {"output.flush_every_s", Kind::Real, "10.0", "flush the series to disk at least this often (wall s)"},
