@@ -2,7 +2,8 @@
 // Advances a State one step at a time, in the one fixed order of a step:
 //
 //   1. L(t) from the step count (the affine map: reduced positions are left alone);
-//   2. neighbour rebuild with Morton reorder, when the skin rule says so;
+//   2. neighbour rebuild with Morton reorder, when the rebuild rule says so
+//      (kernels/neighbours.hpp), at the skin of src/skin_rule.hpp;
 //   3. contact forces at t (and, at output steps, the contact measurements);
 //   4. Verlet integration to t + dt (and, at output steps, v(t) and E_k);
 //   5. step += 1, so L becomes L(t + dt).
