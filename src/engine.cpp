@@ -118,9 +118,6 @@ void Engine::run(std::int64_t count, bool measure_last) {
         failure = f, done = k, failed_moved2 = moved2;
         break;
       }
-      // A list built by another team (the thread count changed) has the
-      // other team's shares and ghosts: build it again (no bit depends on
-      // when lists are built).
       // The skin of the next list (src/skin_rule.hpp) follows how fast this
       // one is used up: by the shrinking box and the displacements. Every
       // thread computes it from the same values: the same decisions.
@@ -133,6 +130,9 @@ void Engine::run(std::int64_t count, bool measure_last) {
           list_.builds > 0 && age >= SkinRule::kAge && skin_rule_.worth_thinning(list_.skin, left, use);
       // A box shrunk below twice a thick list's range: built again, thinner.
       const bool outgrown = list_.builds > 0 && L < 2 * (largest_diameter_ + list_.skin);
+      // A list built by another team (the thread count changed) has the
+      // other team's shares and ghosts: build it again (no bit depends on
+      // when lists are built).
       if (list_.builds == 0 || threads_.team != team || republish_ || used_up || too_thick || outgrown) {
         double skin = used_up || too_thick ? skin_rule_.skin_for(use) : list_.builds > 0 ? list_.skin : skin_rule_.floor();
         // The cell search needs the box to exceed twice the range; with the
