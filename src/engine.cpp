@@ -134,12 +134,14 @@ void Engine::run(std::int64_t count, bool measure_last) {
       // other team's shares and ghosts: build it again (no bit depends on
       // when lists are built).
       if (list_.builds == 0 || threads_.team != team || republish_ || used_up || too_thick || outgrown) {
-        double skin = used_up || too_thick ? skin_rule_.skin_for(use) : list_.builds > 0 ? list_.skin : skin_rule_.floor();
+        // Else the last list's skin (the floor for the first list: 0 raised to it).
         // The cell search needs the box to exceed twice the range; with the
         // profile's skin it does (checked above). A thicker skin keeps a
         // tenth of L to spare, so that a shrinking box does not outgrow it
         // again at the next step.
-        skin = std::max(std::min(skin, 0.45 * L - largest_diameter_), skin_rule_.floor());
+        const double skin = std::max(std::min(used_up || too_thick ? skin_rule_.skin_for(use) : list_.skin,
+                                              0.45 * L - largest_diameter_),
+                                     skin_rule_.floor());
         std::vector<double> busy(static_cast<std::size_t>(team));
         for (int t = 0; t < team; ++t) busy[static_cast<std::size_t>(t)] = tallies_[static_cast<std::size_t>(t)].busy;
         rebuild_neighbours(state_.particles, L, skin, grid_, list_, threads_, &busy);

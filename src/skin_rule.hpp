@@ -12,7 +12,7 @@
 // list's life. E grows by k = 13-14 entries per particle per <d> of skin,
 // and the life grows in proportion to s (particles crossing the skin at
 // their speed; both measured at N = 3375 and 27000, bench/README.md,
-// "Skin"). The minimum is at s* = sqrt(B / k * u), u = s / life the skin
+// "Why the ratio fell ..., and the skin"). The minimum is at s* = sqrt(B / k * u), u = s / life the skin
 // used up per step. A build costs B = 130-170 entries there, so B / k is
 // 10-13 <d>, but the fastest skins measured on the fresh states (0.3-0.4 <d>
 // at N = 27000, 0.2-0.3 at 3375, on one and two threads) lie where B / k =
