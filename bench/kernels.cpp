@@ -138,17 +138,22 @@ void BM_NeighbourListBuild(benchmark::State& state) {
   state.counters["padded/particle"] = static_cast<double>(list.sliced.size()) / n;  // sliced-ELL, with padding
 }
 
-void BM_ContactForces(benchmark::State& state) {
+// The force pass, without and with prefetching the rows ahead (the engine
+// measures which pays, src/prefetch_choice.hpp).
+void contact_forces(benchmark::State& state, bool prefetch) {
   Setup s(state.range(0));
   const double L = s.st.box_length(s.engine.dt());
   const int threads = static_cast<int>(state.range(1));
   Listed l(s, threads);
   for (auto _ : state) {
 #pragma omp parallel num_threads(threads)
-    compute_contact_forces(l.packed, s.st.particles, l.list, l.shares, 0, s.engine.law(), L, s.engine.dt());
+    compute_contact_forces(l.packed, s.st.particles, l.list, l.shares, 0, s.engine.law(), L, s.engine.dt(), nullptr,
+                           prefetch);
   }
   per_particle(state, s.st.particles.size());
 }
+void BM_ContactForces(benchmark::State& state) { contact_forces(state, false); }
+void BM_ContactForcesPrefetching(benchmark::State& state) { contact_forces(state, true); }
 
 void BM_Integrate(benchmark::State& state) {
   Setup s(state.range(0));
@@ -232,6 +237,7 @@ void sizes(benchmark::internal::Benchmark* b) {
 BENCHMARK(BM_CellsAndMortonOrder)->Apply(sizes);
 BENCHMARK(BM_NeighbourListBuild)->Apply(sizes);
 BENCHMARK(BM_ContactForces)->Apply(sizes);
+BENCHMARK(BM_ContactForcesPrefetching)->Apply(sizes);
 BENCHMARK(BM_Integrate)->Apply(sizes);
 BENCHMARK(BM_IntegrateSubnormalRattlers)->Apply(sizes);
 BENCHMARK(BM_Step)->Apply(sizes);

@@ -12,9 +12,15 @@
 //
 // Each kernel is
 //   void block_forces(const double* records, const NeighbourList& list, std::size_t b,
-//                     std::size_t share_begin, const ForceConstants& constants, Particles& p);
+//                     std::size_t share_begin, const ForceConstants& constants,
+//                     std::uint32_t prefetch_until, Particles& p);
 // records: the calling thread's (kernels/packed_particles.hpp), share_begin:
-// the first particle of its share; the forces of block b's particles go into p.fx, p.fy, p.fz.
+// the first particle of its share; the forces of block b's particles go into
+// p.fx, p.fy, p.fz. prefetch_until: 0, or the end of the calling thread's
+// rows in list.sliced, up to which each kernel prefetches the records that
+// rows kPrefetchRows ahead name (prefetch_rows below).
+#include <cstdint>
+
 #include "kernels/neighbours.hpp"
 #include "kernels/packed_particles.hpp"
 
@@ -25,3 +31,27 @@ struct ForceConstants {
 };
 
 }  // namespace jamdem
+
+namespace jamdem::JAMDEM_ISA_NS {
+namespace {
+
+// Before rows [e, e + rows kLanes) of list.sliced: a prefetch of the
+// records that the rows kPrefetchRows further on name, where those lie
+// before `until` (0: none). A neighbour's record is a line that may lie
+// outside the core's L2 (the Morton curve's jumps), and the force kernel
+// waits on its first load; fetched 8 rows ahead, the line is there when the
+// row comes. Where a thread's records fit in L2 the prefetches cost more
+// than they save (bench/README.md, "Zen 1, and prefetching the neighbours'
+// records"), so each thread measures which pays (src/prefetch_choice.hpp).
+// A prefetch changes no value.
+constexpr std::uint32_t kPrefetchRows = 8;
+
+inline void prefetch_rows(const double* records, const std::uint32_t* sliced, std::uint32_t e, std::uint32_t rows,
+                          std::uint32_t until) {
+  const std::uint32_t from = e + kPrefetchRows * NeighbourList::kLanes, to = from + rows * NeighbourList::kLanes;
+  if (to > until) return;
+  for (std::uint32_t k = from; k < to; ++k) __builtin_prefetch(records + std::size_t{Record::kFields} * sliced[k]);
+}
+
+}  // namespace
+}  // namespace jamdem::JAMDEM_ISA_NS

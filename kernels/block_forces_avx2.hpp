@@ -53,19 +53,22 @@ struct Avx2 {
   }
 };
 
-// Rows [e, e + R kLanes) of a block, own[half][0..7] its particles' fields, into
-// the sums f[half][0..2]: 2 R half rows, half row u the lanes of half u % 2.
+// Rows [e, e + R kLanes) of the sliced lists, a block's, own[half][0..7] its
+// particles' fields, into the sums f[half][0..2]: 2 R half rows, half row u
+// the lanes of half u % 2. Prefetches rows ahead up to prefetch_until.
 template <int R>
 inline void add_rows(const __m256d own[2][8], const LaneConstants<Avx2>& c, const double* records,
-                     const std::uint32_t* js, __m256d f[2][3]) {
+                     const std::uint32_t* sliced, std::uint32_t e, std::uint32_t prefetch_until, __m256d f[2][3]) {
+  prefetch_rows(records, sliced, e, R, prefetch_until);
   constexpr int H = 2 * R;
+  const std::uint32_t* js = sliced + e;
   __m256d j[H][8];
   for (int u = 0; u < H; ++u) load_fields(records, js + u * (kLanes / 2), j[u]);
   add_lane_law<Avx2, H>([&](int u) { return own[u % 2]; }, j, c, [&](int u) { return f[u % 2]; });
 }
 
 void block_forces(const double* records, const NeighbourList& list, std::size_t b, std::size_t share_begin,
-                  const ForceConstants& constants, Particles& p) {
+                  const ForceConstants& constants, std::uint32_t prefetch_until, Particles& p) {
   const std::uint32_t* lane = list.lane_particle.data() + b * kLanes;
   std::uint32_t own[kLanes];  // record indices; spare lanes copy lane 0
   for (std::uint32_t l = 0; l < kLanes; ++l)
@@ -82,8 +85,8 @@ void block_forces(const double* records, const NeighbourList& list, std::size_t 
   const std::uint32_t* js = list.sliced.data();
   std::uint32_t e = list.block_offset[b];
   const std::uint32_t end = list.block_offset[b + 1];
-  for (; e + 2 * kLanes <= end; e += 2 * kLanes) add_rows<2>(fields, c, records, js + e, f);
-  if (e < end) add_rows<1>(fields, c, records, js + e, f);
+  for (; e + 2 * kLanes <= end; e += 2 * kLanes) add_rows<2>(fields, c, records, js, e, prefetch_until, f);
+  if (e < end) add_rows<1>(fields, c, records, js, e, prefetch_until, f);
   alignas(32) double sum[3][kLanes];
   for (int c = 0; c < 3; ++c) {
     _mm256_store_pd(sum[c], f[0][c]);

@@ -73,17 +73,20 @@ struct Avx512 {
   }
 };
 
-// Rows [e, e + R kLanes) of a block, own[0..7] its particles' fields, into the sums f[0..2].
+// Rows [e, e + R kLanes) of the sliced lists, a block's, own[0..7] its
+// particles' fields, into the sums f[0..2]. Prefetches rows ahead up to prefetch_until.
 template <int R>
 inline void add_rows(const __m512d own[8], const LaneConstants<Avx512>& c, const double* records,
-                     const std::uint32_t* js, __m512d f[3]) {
+                     const std::uint32_t* sliced, std::uint32_t e, std::uint32_t prefetch_until, __m512d f[3]) {
+  prefetch_rows(records, sliced, e, R, prefetch_until);
+  const std::uint32_t* js = sliced + e;
   __m512d j[R][8];
   for (int u = 0; u < R; ++u) load_fields(records, js + u * kLanes, j[u]);
   add_lane_law<Avx512, R>([&](int) { return own; }, j, c, [&](int) { return f; });
 }
 
 void block_forces(const double* records, const NeighbourList& list, std::size_t b, std::size_t share_begin,
-                  const ForceConstants& constants, Particles& p) {
+                  const ForceConstants& constants, std::uint32_t prefetch_until, Particles& p) {
   const std::uint32_t* lane = list.lane_particle.data() + b * kLanes;
   std::uint32_t own[kLanes];  // record indices; spare lanes copy lane 0
   for (std::uint32_t l = 0; l < kLanes; ++l)
@@ -97,9 +100,9 @@ void block_forces(const double* records, const NeighbourList& list, std::size_t 
   const std::uint32_t* js = list.sliced.data();
   std::uint32_t e = list.block_offset[b];
   const std::uint32_t end = list.block_offset[b + 1];
-  for (; e + 4 * kLanes <= end; e += 4 * kLanes) add_rows<4>(fields, c, records, js + e, f);
-  for (; e + 2 * kLanes <= end; e += 2 * kLanes) add_rows<2>(fields, c, records, js + e, f);
-  if (e < end) add_rows<1>(fields, c, records, js + e, f);
+  for (; e + 4 * kLanes <= end; e += 4 * kLanes) add_rows<4>(fields, c, records, js, e, prefetch_until, f);
+  for (; e + 2 * kLanes <= end; e += 2 * kLanes) add_rows<2>(fields, c, records, js, e, prefetch_until, f);
+  if (e < end) add_rows<1>(fields, c, records, js, e, prefetch_until, f);
   const __m256i lanes = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(lane));
   const __mmask8 used =
       _mm256_cmpneq_epu32_mask(lanes, _mm256_set1_epi32(static_cast<int>(NeighbourList::kNoParticle)));

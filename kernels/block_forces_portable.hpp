@@ -16,7 +16,7 @@ constexpr std::uint32_t kLanes = NeighbourList::kLanes;
 // for the reason given in kernels/lane_law.hpp; their terms are then added
 // row by row, in order.
 void block_forces(const double* records, const NeighbourList& list, std::size_t b, std::size_t share_begin,
-                  const ForceConstants& constants, Particles& p) {
+                  const ForceConstants& constants, std::uint32_t prefetch_until, Particles& p) {
   alignas(64) double fx[kLanes] = {}, fy[kLanes] = {}, fz[kLanes] = {};
   alignas(64) double tx[2 * kLanes], ty[2 * kLanes], tz[2 * kLanes];
   alignas(64) double own[Record::kFields][2 * kLanes];  // the lanes' fields, twice over for two rows
@@ -29,6 +29,7 @@ void block_forces(const double* records, const NeighbourList& list, std::size_t 
   const double* __restrict r = records;
   const std::uint32_t* __restrict js = list.sliced.data();
   const auto add_rows = [&](std::uint32_t e, std::uint32_t rows) {
+    prefetch_rows(records, js, e, rows, prefetch_until);
 #pragma omp simd aligned(tx, ty, tz : 64)
     for (std::uint32_t l = 0; l < rows * kLanes; ++l) {
       const std::size_t j = std::size_t{Record::kFields} * js[e + l];

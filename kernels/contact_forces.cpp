@@ -62,7 +62,7 @@ void measure_contacts(const Particles& p, const NeighbourList& list, ThreadShare
 
 void compute_contact_forces(PackedParticles& packed, Particles& p, const NeighbourList& list,
                             const Decomposition& threads, int buffer, const ContactLaw& law, double L, double dt,
-                            ContactMeasurements* measure) {
+                            ContactMeasurements* measure, bool prefetch) {
   if (threads.team != omp_get_num_threads()) {
     std::fprintf(stderr, "jamdem: internal error: a neighbour list built by %d threads used by %d\n", threads.team,
                  omp_get_num_threads());
@@ -76,8 +76,10 @@ void compute_contact_forces(PackedParticles& packed, Particles& p, const Neighbo
   packed.refresh(p, threads, buffer);
   const ThreadShare mine = threads.this_thread();
   const double* records = packed.records();
-  for (std::size_t b = mine.first_unit(kLanes); b < mine.last_unit(kLanes); ++b)
-    block_forces(records, list, b, mine.begin, constants, p);
+  const std::size_t last = mine.last_unit(kLanes);
+  const std::uint32_t prefetch_until = prefetch ? list.block_offset[last] : 0;
+  for (std::size_t b = mine.first_unit(kLanes); b < last; ++b)
+    block_forces(records, list, b, mine.begin, constants, prefetch_until, p);
   if (measure) measure_contacts(p, list, mine, constants, measure);
 }
 

@@ -48,9 +48,11 @@ struct ContactMeasurements {
 // thread). Each thread computes its own share and does not wait for the
 // others. `measure`, when given, must be sized to the particles and the
 // list's entries; that pass reads the other shares' particle arrays, so
-// none may move its particles before all are done.
+// none may move its particles before all are done. `prefetch`: whether
+// the kernel prefetches the records of the rows ahead (kernels/block_forces.hpp);
+// no value depends on it, only the speed (src/prefetch_choice.hpp chooses).
 void compute_contact_forces(PackedParticles& packed, Particles& p, const NeighbourList& list,
                             const Decomposition& threads, int buffer, const ContactLaw& law, double L, double dt,
-                            ContactMeasurements* measure = nullptr);
+                            ContactMeasurements* measure = nullptr, bool prefetch = false);
 
 }  // namespace jamdem

@@ -24,7 +24,7 @@ namespace jamdem {
 // One path's kernels.
 struct KernelTable {
   void (*compute_contact_forces)(PackedParticles&, Particles&, const NeighbourList&, const Decomposition&, int,
-                                 const ContactLaw&, double, double, ContactMeasurements*);
+                                 const ContactLaw&, double, double, ContactMeasurements*, bool);
   double (*integrate)(Particles&, const NeighbourList&, const Decomposition&, PackedParticles&, int, double, double,
                       double, Velocities*, double);
   // A neighbour build's distance test (kernels/neighbours.cpp): of the

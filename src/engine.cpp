@@ -159,7 +159,8 @@ void Engine::run(std::int64_t count, bool measure_last) {
       const bool measure = measure_last && k == count - 1;
       const double start = omp_get_wtime();
       compute_contact_forces(packed_, state_.particles, list_, threads_, buffer, law_, L, dt_,
-                             measure ? &contacts_ : nullptr);
+                             measure ? &contacts_ : nullptr, mine.prefetch.prefetch());
+      if (!measure) mine.prefetch.timed(omp_get_wtime() - start);  // a measuring pass does more
       mark(&PassSeconds::forces);
       if (measure) step_barrier_.wait(team);  // the measurement read the other shares' particles
       mark(&PassSeconds::waiting);
@@ -196,6 +197,11 @@ void Engine::run(std::int64_t count, bool measure_last) {
                  }) +
                  ". Is numerics.dt_over_tc too large? The last checkpoint is kept");
   }
+}
+
+int Engine::prefetching_threads() const {
+  return static_cast<int>(
+      std::count_if(tallies_.begin(), tallies_.end(), [](const ThreadTally& t) { return t.prefetch.prefetch(); }));
 }
 
 void Engine::check_overlaps(double limit) const {

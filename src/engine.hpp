@@ -31,6 +31,7 @@
 #include "kernels/integrate.hpp"
 #include "kernels/neighbours.hpp"
 #include "kernels/team_barrier.hpp"
+#include "src/prefetch_choice.hpp"
 #include "src/skin_rule.hpp"
 #include "src/phase_plan.hpp"
 #include "src/profile.hpp"
@@ -81,6 +82,8 @@ class Engine {
   double box_length() const { return state_.box_length(dt_); }
   const State& state() const { return state_; }
   const NeighbourList& neighbours() const { return list_; }
+  // How many threads' force passes prefetch now (src/prefetch_choice.hpp).
+  int prefetching_threads() const;
   const ContactMeasurements& contacts() const { return contacts_; }
   const Velocities& velocities() const { return velocity_; }  // v(t) of the last measured step
   const ContactLaw& law() const { return law_; }
@@ -114,6 +117,7 @@ class Engine {
     double moved2[2] = {0, 0};  // its largest squared displacement since the build, by step parity
     double busy = 0;            // its compute seconds since the last list build (its speed)
     PassSeconds passes;         // with time_passes
+    PrefetchChoice prefetch;    // whether its force pass prefetches
   };
   bool time_passes_ = false;
   std::vector<ThreadTally> tallies_;

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <string>
 
 #include "kernels/dispatch.hpp"
 #include "kernels/pair_contact.hpp"
@@ -76,7 +77,8 @@ TEST(ContactForces, MatchBruteForceThroughACompression) {
 // The force kernel of every ISA path this CPU runs (kernels/dispatch.hpp:
 // AVX-512, AVX2, baseline) sums exactly what the scalar pair law gives, entry by entry in list order: the same bits on every build
 // and for every team, whose threads read their neighbours across the share
-// boundaries from ghost copies (kernels/packed_particles.hpp).
+// boundaries from ghost copies (kernels/packed_particles.hpp), with and
+// without prefetching the rows ahead.
 TEST(ContactForces, AreTheScalarPairLawSummedInListOrderToTheBit) {
   Packing pk;
   compress_to(pk.engine, pk.st, 0.66, -0.02);  // jammed: most entries are contacts
@@ -84,10 +86,11 @@ TEST(ContactForces, AreTheScalarPairLawSummedInListOrderToTheBit) {
   const IsaPath& chosen = active_isa();
   for (int check = 0; check < 6; ++check) {
     const int team = 1 + check % 3;
+    const bool prefetch = check % 2 == 1;  // each team both ways
     for (int k = 0; k < 50; ++k) pk.engine.advance(false);
     for (const IsaPath& path : isa_paths()) {  // every path this CPU runs
       if (!missing_instructions(path).empty()) continue;
-      SCOPED_TRACE(path.name);
+      SCOPED_TRACE(std::string(path.name) + (prefetch ? ", prefetching" : ""));
       use_isa(path);
       Particles p = pk.st.particles;
       const double L = pk.st.box_length(pk.engine.dt()), dt = pk.engine.dt();
@@ -100,7 +103,7 @@ TEST(ContactForces, AreTheScalarPairLawSummedInListOrderToTheBit) {
       {
         rebuild_neighbours(p, L, skin, grid, list, threads);
         packed.resize(p, threads, 0);
-        compute_contact_forces(packed, p, list, threads, 0, law, L, dt);
+        compute_contact_forces(packed, p, list, threads, 0, law, L, dt, nullptr, prefetch);
       }
       std::size_t rows_of_four = 0, pair_left = 0, odd_rows = 0, ghosts = 0;  // every path of the kernel must run
       for (std::size_t b = 0; b + 1 < list.block_offset.size(); ++b) {
