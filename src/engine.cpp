@@ -201,7 +201,7 @@ void Engine::run(std::int64_t count, bool measure_last) {
 
 int Engine::prefetching_threads() const {
   return static_cast<int>(
-      std::count_if(tallies_.begin(), tallies_.end(), [](const ThreadTally& t) { return t.prefetch.prefetch(); }));
+      std::count_if(tallies_.begin(), tallies_.end(), [](const ThreadTally& t) { return t.prefetch.kept(); }));
 }
 
 void Engine::check_overlaps(double limit) const {

@@ -82,7 +82,8 @@ class Engine {
   double box_length() const { return state_.box_length(dt_); }
   const State& state() const { return state_; }
   const NeighbourList& neighbours() const { return list_; }
-  // How many threads' force passes prefetch now (src/prefetch_choice.hpp).
+  // How many threads' last trials kept prefetching (src/prefetch_choice.hpp);
+  // during a trial a thread alternates, whatever it kept.
   int prefetching_threads() const;
   const ContactMeasurements& contacts() const { return contacts_; }
   const Velocities& velocities() const { return velocity_; }  // v(t) of the last measured step

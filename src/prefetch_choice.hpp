@@ -20,6 +20,8 @@ class PrefetchChoice {
  public:
   // Whether the next pass prefetches.
   bool prefetch() const { return trial_ < kTrial ? trial_ % 2 == 1 : chosen_; }
+  // Whether the last finished trial kept prefetching (false before the first).
+  bool kept() const { return chosen_; }
   // The seconds the pass just run took, with prefetch() as it was.
   void timed(double seconds) {
     if (trial_ < kTrial) {

@@ -19,8 +19,11 @@ void run_trial(PrefetchChoice& c, double plain, double ahead) {
 
 TEST(PrefetchChoice, KeepsTheFasterKindOfPass) {
   PrefetchChoice faster_ahead, slower_ahead;
+  EXPECT_FALSE(faster_ahead.kept());  // no trial finished yet
   run_trial(faster_ahead, 1.0e-3, 0.9e-3);
   run_trial(slower_ahead, 1.0e-3, 1.1e-3);
+  EXPECT_TRUE(faster_ahead.kept());
+  EXPECT_FALSE(slower_ahead.kept());
   for (int k = 0; k < 1000; ++k) {
     ASSERT_TRUE(faster_ahead.prefetch());
     ASSERT_FALSE(slower_ahead.prefetch());
@@ -50,6 +53,7 @@ TEST(PrefetchChoice, MeasuresAgainAndFollowsTheMachine) {
   }
   ASSERT_TRUE(c.prefetch());
   c.timed(0.9e-3);  // the kRetry-th pass after the trial: a new trial starts
+  EXPECT_TRUE(c.kept());         // until it ends, what the last one kept
   run_trial(c, 1.0e-3, 1.2e-3);  // now the records fit: plain is faster
   EXPECT_FALSE(c.prefetch());
 }
