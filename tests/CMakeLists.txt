@@ -127,7 +127,8 @@ tool_check(EventClustersAcrossThePeriodicFaces check_event_clusters.py)
 add_test(NAME slurm.CampaignArrayRequeuesItselfToTheEnd
          COMMAND ${CMAKE_SOURCE_DIR}/tests/slurm/test-campaign-requeue $<TARGET_FILE:jamdem> ${CMAKE_SOURCE_DIR})
 # COST: start it first, so that the rest of the suite runs beside it.
-# TIMEOUT: the test's own 25-minute limit on the array, which says why it
-# failed, and the local pool's run of the same plan after it (over 6.5
-# minutes on a Zen 1 host).
-set_tests_properties(slurm.CampaignArrayRequeuesItselfToTheEnd PROPERTIES TIMEOUT 2700 COST 10000 ${test_environment})
+# TIMEOUT: the test's own 20-minute limit on the array, which says why it
+# failed, and the local pool's run of the same plan after it (the test sizes
+# the runs from the host's measured speed: 235 s in all alone on a Zen 1
+# host).
+set_tests_properties(slurm.CampaignArrayRequeuesItselfToTheEnd PROPERTIES TIMEOUT 1800 COST 10000 ${test_environment})
