@@ -138,9 +138,10 @@ void BM_NeighbourListBuild(benchmark::State& state) {
   state.counters["padded/particle"] = static_cast<double>(list.sliced.size()) / n;  // sliced-ELL, with padding
 }
 
-// The force pass, without and with prefetching the rows ahead (the engine
-// measures which pays, src/prefetch_choice.hpp).
-void contact_forces(benchmark::State& state, bool prefetch) {
+// The force pass, without and with prefetching the rows ahead, and with
+// pair forces where the path has them (the engine measures which pays,
+// src/force_pass_choice.hpp).
+void contact_forces(benchmark::State& state, ForcePass pass) {
   Setup s(state.range(0));
   const double L = s.st.box_length(s.engine.dt());
   const int threads = static_cast<int>(state.range(1));
@@ -148,12 +149,16 @@ void contact_forces(benchmark::State& state, bool prefetch) {
   for (auto _ : state) {
 #pragma omp parallel num_threads(threads)
     compute_contact_forces(l.packed, s.st.particles, l.list, l.shares, 0, s.engine.law(), L, s.engine.dt(), nullptr,
-                           prefetch);
+                           pass);
   }
   per_particle(state, s.st.particles.size());
 }
-void BM_ContactForces(benchmark::State& state) { contact_forces(state, false); }
-void BM_ContactForcesPrefetching(benchmark::State& state) { contact_forces(state, true); }
+void BM_ContactForces(benchmark::State& state) { contact_forces(state, {}); }
+void BM_ContactForcesPrefetching(benchmark::State& state) { contact_forces(state, {.prefetch = true}); }
+void BM_ContactForcesPairs(benchmark::State& state) { contact_forces(state, {.pairs = true}); }
+void BM_ContactForcesPairsPrefetching(benchmark::State& state) {
+  contact_forces(state, {.prefetch = true, .pairs = true});
+}
 
 void BM_Integrate(benchmark::State& state) {
   Setup s(state.range(0));
@@ -238,6 +243,8 @@ BENCHMARK(BM_CellsAndMortonOrder)->Apply(sizes);
 BENCHMARK(BM_NeighbourListBuild)->Apply(sizes);
 BENCHMARK(BM_ContactForces)->Apply(sizes);
 BENCHMARK(BM_ContactForcesPrefetching)->Apply(sizes);
+BENCHMARK(BM_ContactForcesPairs)->Apply(sizes);
+BENCHMARK(BM_ContactForcesPairsPrefetching)->Apply(sizes);
 BENCHMARK(BM_Integrate)->Apply(sizes);
 BENCHMARK(BM_IntegrateSubnormalRattlers)->Apply(sizes);
 BENCHMARK(BM_Step)->Apply(sizes);

@@ -19,6 +19,26 @@
 // p.fx, p.fy, p.fz. prefetch_until: 0, or the end of the calling thread's
 // rows in list.sliced, up to which each kernel prefetches the records that
 // rows kPrefetchRows ahead name (prefetch_rows below).
+//
+// Pair forces (the AVX2 and baseline kernels; kernels/isa_kernels.hpp,
+// kPairForces). A full list computes each contact twice, once for each
+// particle. The pair law gives the two exactly opposite terms: the minimum
+// image, the relative displacement and their products change sign exactly,
+// sigma and r^2 not at all, so particle j's term is particle i's negated,
+// to the bit. So these kernels may compute each pair once, over the half
+// lists (NeighbourList::half_sliced), into the pair's slot of the thread's
+// buffer (PackedParticles::pair_force), and then sum each particle's slots,
+// negated where the pair is listed under the other particle, in its full
+// list's order (NeighbourList::pair_slot): the same sums as a full list's,
+// for about half its arithmetic. Each thread does so for itself:
+//   void pair_block_forces(const double* records, const NeighbourList& list, std::size_t b,
+//                          std::size_t share_begin, const ForceConstants& constants,
+//                          std::uint32_t prefetch_until, double* pair_force, std::uint32_t first_slot);
+//   void sum_pair_forces(const NeighbourList& list, std::size_t b, const double* pair_force, Particles& p);
+// the first writes half block b's pair forces at their entries less
+// first_slot, the second sums block b's. The buffer (32 bytes a pair) can
+// outgrow the caches where the records fit in them, so each thread measures
+// which pays (src/force_pass_choice.hpp).
 #include <cstdint>
 
 #include "kernels/neighbours.hpp"

@@ -67,18 +67,87 @@ inline void add_rows(const __m256d own[2][8], const LaneConstants<Avx2>& c, cons
   add_lane_law<Avx2, H>([&](int u) { return own[u % 2]; }, j, c, [&](int u) { return f[u % 2]; });
 }
 
+// The fields of the particles of a block's lanes (lane: its kLanes
+// particles), spare lanes copying lane 0, into fields[half][0..7].
+inline void load_own(const double* records, const std::uint32_t* lane, std::size_t share_begin,
+                     __m256d fields[2][8]) {
+  std::uint32_t own[kLanes];  // record indices
+  for (std::uint32_t l = 0; l < kLanes; ++l)
+    own[l] = static_cast<std::uint32_t>((lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0]) - share_begin);
+  load_fields(records, own, fields[0]);
+  load_fields(records, own + kLanes / 2, fields[1]);
+}
+
+inline LaneConstants<Avx2> lane_constants(const ForceConstants& constants) {
+  return {_mm256_set1_pd(0.5),         _mm256_set1_pd(1.5),       _mm256_set1_pd(constants.L),
+          _mm256_set1_pd(constants.v_scale), _mm256_set1_pd(constants.k), _mm256_set1_pd(constants.gamma)};
+}
+
+// Pair forces: rows [e, e + R kLanes) of the half lists into their slots
+// (entry - first_slot) of pair_force, (x, y, z, 0) each.
+template <int R>
+inline void store_pair_rows(const __m256d own[2][8], const LaneConstants<Avx2>& c, const double* records,
+                            const std::uint32_t* half_sliced, std::uint32_t e, std::uint32_t prefetch_until,
+                            double* pair_force, std::uint32_t first_slot) {
+  prefetch_rows(records, half_sliced, e, R, prefetch_until);
+  constexpr int H = 2 * R;
+  const std::uint32_t* js = half_sliced + e;
+  __m256d j[H][8];
+  for (int u = 0; u < H; ++u) load_fields(records, js + u * (kLanes / 2), j[u]);
+  lane_law<Avx2, H>([&](int u) { return own[u % 2]; }, j, c, [&](int u, __m256d fx, __m256d fy, __m256d fz) {
+    double* out = pair_force + 4 * std::size_t{e - first_slot + u * (kLanes / 2)};  // entries e + 4 u ...
+    const __m256d zero = _mm256_setzero_pd();
+    const __m256d xy02 = _mm256_unpacklo_pd(fx, fy), xy13 = _mm256_unpackhi_pd(fx, fy);
+    const __m256d z02 = _mm256_unpacklo_pd(fz, zero), z13 = _mm256_unpackhi_pd(fz, zero);
+    _mm256_store_pd(out, _mm256_permute2f128_pd(xy02, z02, 0x20));
+    _mm256_store_pd(out + 4, _mm256_permute2f128_pd(xy13, z13, 0x20));
+    _mm256_store_pd(out + 8, _mm256_permute2f128_pd(xy02, z02, 0x31));
+    _mm256_store_pd(out + 12, _mm256_permute2f128_pd(xy13, z13, 0x31));
+  });
+}
+
+void pair_block_forces(const double* records, const NeighbourList& list, std::size_t b, std::size_t share_begin,
+                       const ForceConstants& constants, std::uint32_t prefetch_until, double* pair_force,
+                       std::uint32_t first_slot) {
+  __m256d fields[2][8];
+  load_own(records, list.half_lane_particle.data() + b * kLanes, share_begin, fields);
+  const LaneConstants<Avx2> c = lane_constants(constants);
+  const std::uint32_t* js = list.half_sliced.data();
+  std::uint32_t e = list.half_block_offset[b];
+  const std::uint32_t end = list.half_block_offset[b + 1];
+  for (; e + 2 * kLanes <= end; e += 2 * kLanes)
+    store_pair_rows<2>(fields, c, records, js, e, prefetch_until, pair_force, first_slot);
+  if (e < end) store_pair_rows<1>(fields, c, records, js, e, prefetch_until, pair_force, first_slot);
+}
+
+// Each lane's sum of its pair forces, in its list order, into p.fx, p.fy, p.fz.
+void sum_pair_forces(const NeighbourList& list, std::size_t b, const double* pair_force, Particles& p) {
+  const std::uint32_t* lane = list.lane_particle.data() + b * kLanes;
+  const std::uint32_t* slot = list.pair_slot.data();
+  __m256d sum[kLanes];
+  for (auto& s : sum) s = _mm256_setzero_pd();
+  for (std::uint32_t e = list.block_offset[b]; e < list.block_offset[b + 1]; e += kLanes)
+    for (std::uint32_t l = 0; l < kLanes; ++l) {
+      const std::uint32_t s = slot[e + l];
+      const __m256d negate = _mm256_castsi256_pd(_mm256_set1_epi64x(static_cast<long long>(std::uint64_t{s >> 31} << 63)));
+      const __m256d f = _mm256_load_pd(pair_force + 4 * std::size_t{s & ~NeighbourList::kPairSign});
+      sum[l] = _mm256_add_pd(sum[l], _mm256_xor_pd(f, negate));
+    }
+  alignas(32) double xyz[4];
+  for (std::uint32_t l = 0; l < kLanes && lane[l] != NeighbourList::kNoParticle; ++l) {
+    _mm256_store_pd(xyz, sum[l]);
+    p.fx[lane[l]] = xyz[0];
+    p.fy[lane[l]] = xyz[1];
+    p.fz[lane[l]] = xyz[2];
+  }
+}
+
 void block_forces(const double* records, const NeighbourList& list, std::size_t b, std::size_t share_begin,
                   const ForceConstants& constants, std::uint32_t prefetch_until, Particles& p) {
   const std::uint32_t* lane = list.lane_particle.data() + b * kLanes;
-  std::uint32_t own[kLanes];  // record indices; spare lanes copy lane 0
-  for (std::uint32_t l = 0; l < kLanes; ++l)
-    own[l] = static_cast<std::uint32_t>((lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0]) - share_begin);
   __m256d fields[2][8];
-  load_fields(records, own, fields[0]);
-  load_fields(records, own + kLanes / 2, fields[1]);
-  const LaneConstants<Avx2> c{_mm256_set1_pd(0.5),         _mm256_set1_pd(1.5),
-                              _mm256_set1_pd(constants.L), _mm256_set1_pd(constants.v_scale),
-                              _mm256_set1_pd(constants.k), _mm256_set1_pd(constants.gamma)};
+  load_own(records, lane, share_begin, fields);
+  const LaneConstants<Avx2> c = lane_constants(constants);
   __m256d f[2][3];
   for (auto& half : f)
     for (auto& sum : half) sum = _mm256_setzero_pd();

@@ -62,7 +62,7 @@ void measure_contacts(const Particles& p, const NeighbourList& list, ThreadShare
 
 void compute_contact_forces(PackedParticles& packed, Particles& p, const NeighbourList& list,
                             const Decomposition& threads, int buffer, const ContactLaw& law, double L, double dt,
-                            ContactMeasurements* measure, bool prefetch) {
+                            ContactMeasurements* measure, ForcePass pass) {
   if (threads.team != omp_get_num_threads()) {
     std::fprintf(stderr, "jamdem: internal error: a neighbour list built by %d threads used by %d\n", threads.team,
                  omp_get_num_threads());
@@ -76,10 +76,33 @@ void compute_contact_forces(PackedParticles& packed, Particles& p, const Neighbo
   packed.refresh(p, threads, buffer);
   const ThreadShare mine = threads.this_thread();
   const double* records = packed.records();
-  const std::size_t last = mine.last_unit(kLanes);
-  const std::uint32_t prefetch_until = prefetch ? list.block_offset[last] : 0;
-  for (std::size_t b = mine.first_unit(kLanes); b < last; ++b)
-    block_forces(records, list, b, mine.begin, constants, prefetch_until, p);
+  const std::size_t first = mine.first_unit(kLanes), last = mine.last_unit(kLanes);
+#if JAMDEM_PAIR_FORCES
+  if (pass.pairs && list.pairs) {
+    // The thread's own pair forces: it reads only those it wrote
+    // (neighbours.hpp), so it needs no other thread to have got as far.
+    AlignedVector<double>& buffer_of_mine = packed.pair_force[static_cast<std::size_t>(omp_get_thread_num())];
+    const std::size_t slots = list.half_entries(mine) + std::size_t{1};  // the last stays zero
+    if (buffer_of_mine.size() != 4 * slots) buffer_of_mine.assign(4 * slots, 0.0);
+    // Window by window, the pairs, then their sums: a particle's pairs lie
+    // in its own half list or in those of the particles of its share before
+    // it (neighbours.hpp), mostly in the windows just before, still in cache.
+    double* pair_force = buffer_of_mine.data();
+    const std::uint32_t first_slot = list.half_block_offset[first];  // the entry of slot 0
+    const std::uint32_t prefetch_until = pass.prefetch ? list.half_block_offset[last] : 0;
+    constexpr std::size_t kBlocks = NeighbourList::kWindow / kLanes;  // a window's
+    for (std::size_t w = first; w < last; w += kBlocks) {
+      const std::size_t w_end = std::min(last, w + kBlocks);
+      for (std::size_t b = w; b < w_end; ++b)
+        pair_block_forces(records, list, b, mine.begin, constants, prefetch_until, pair_force, first_slot);
+      for (std::size_t b = w; b < w_end; ++b) sum_pair_forces(list, b, pair_force, p);
+    }
+  } else
+#endif
+  {
+    const std::uint32_t prefetch_until = pass.prefetch ? list.block_offset[last] : 0;
+    for (std::size_t b = first; b < last; ++b) block_forces(records, list, b, mine.begin, constants, prefetch_until, p);
+  }
   if (measure) measure_contacts(p, list, mine, constants, measure);
 }
 

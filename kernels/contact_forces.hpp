@@ -40,6 +40,12 @@ struct ContactMeasurements {
   void resize(std::size_t particles, std::size_t entries);
 };
 
+// How a force pass goes. No value depends on it, only the speed.
+struct ForcePass {
+  bool prefetch = false;  // prefetch the records of the rows ahead (kernels/block_forces.hpp)
+  bool pairs = false;     // each pair once (kernels/block_forces.hpp, "Pair forces"): where the path has it
+};
+
 // Forces into p.fx, p.fy, p.fz, through `packed` (sized for `threads` by
 // PackedParticles::resize; the pass fills it, its ghosts from published
 // buffer `buffer`). A team function, on the team that built `list` and
@@ -48,11 +54,11 @@ struct ContactMeasurements {
 // thread). Each thread computes its own share and does not wait for the
 // others. `measure`, when given, must be sized to the particles and the
 // list's entries; that pass reads the other shares' particle arrays, so
-// none may move its particles before all are done. `prefetch`: whether
-// the kernel prefetches the records of the rows ahead (kernels/block_forces.hpp);
-// no value depends on it, only the speed (src/prefetch_choice.hpp chooses).
+// none may move its particles before all are done. `pass`: how the kernel
+// goes (ForcePass); no value depends on it, only the speed
+// (src/force_pass_choice.hpp chooses).
 void compute_contact_forces(PackedParticles& packed, Particles& p, const NeighbourList& list,
                             const Decomposition& threads, int buffer, const ContactLaw& law, double L, double dt,
-                            ContactMeasurements* measure = nullptr, bool prefetch = false);
+                            ContactMeasurements* measure = nullptr, ForcePass pass = {});
 
 }  // namespace jamdem

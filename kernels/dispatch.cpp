@@ -203,8 +203,8 @@ void use_isa(const IsaPath& path) { forced.store(&path, std::memory_order_relaxe
 
 void compute_contact_forces(PackedParticles& packed, Particles& p, const NeighbourList& list,
                             const Decomposition& threads, int buffer, const ContactLaw& law, double L, double dt,
-                            ContactMeasurements* measure, bool prefetch) {
-  active_isa().kernels->compute_contact_forces(packed, p, list, threads, buffer, law, L, dt, measure, prefetch);
+                            ContactMeasurements* measure, ForcePass pass) {
+  active_isa().kernels->compute_contact_forces(packed, p, list, threads, buffer, law, L, dt, measure, pass);
 }
 
 double integrate(Particles& p, const NeighbourList& list, const Decomposition& threads, PackedParticles& packed,

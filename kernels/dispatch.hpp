@@ -24,7 +24,7 @@ namespace jamdem {
 // One path's kernels.
 struct KernelTable {
   void (*compute_contact_forces)(PackedParticles&, Particles&, const NeighbourList&, const Decomposition&, int,
-                                 const ContactLaw&, double, double, ContactMeasurements*, bool);
+                                 const ContactLaw&, double, double, ContactMeasurements*, ForcePass);
   double (*integrate)(Particles&, const NeighbourList&, const Decomposition&, PackedParticles&, int, double, double,
                       double, Velocities*, double);
   // A neighbour build's distance test (kernels/neighbours.cpp): of the
@@ -33,6 +33,9 @@ struct KernelTable {
   // returns how many.
   std::size_t (*keep_within_range)(const Particles& p, std::size_t i, const std::uint32_t* candidates,
                                    std::size_t count, double L, double skin, std::uint32_t* found);
+  // Whether the force pass computes each pair once (kernels/block_forces.hpp,
+  // "Pair forces"): the neighbour build then adds the half lists.
+  bool pair_forces;
 };
 
 struct IsaPath {

@@ -20,13 +20,21 @@ namespace jamdem::JAMDEM_ISA_NS {
 // As jamdem::compute_contact_forces and jamdem::integrate, for this path.
 void compute_contact_forces(PackedParticles& packed, Particles& p, const NeighbourList& list,
                             const Decomposition& threads, int buffer, const ContactLaw& law, double L, double dt,
-                            ContactMeasurements* measure, bool prefetch);
+                            ContactMeasurements* measure, ForcePass pass);
 double integrate(Particles& p, const NeighbourList& list, const Decomposition& threads, PackedParticles& packed,
                  int buffer, double L, double dt, double background_viscosity, Velocities* velocity,
                  double inv_mass_scale);
 // As KernelTable::keep_within_range (kernels/neighbour_range.cpp).
 std::size_t keep_within_range(const Particles& p, std::size_t i, const std::uint32_t* candidates, std::size_t count,
                               double L, double skin, std::uint32_t* found);
+
+// Whether this path's force pass computes each pair once (kernels/block_forces.hpp).
+#if defined(__AVX512F__)
+#define JAMDEM_PAIR_FORCES 0
+#else
+#define JAMDEM_PAIR_FORCES 1
+#endif
+constexpr bool kPairForces = JAMDEM_PAIR_FORCES;
 
 extern const KernelTable kKernels;  // kernels/kernel_table.cpp
 

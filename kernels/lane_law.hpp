@@ -21,9 +21,10 @@ struct LaneConstants {  // the law's constants in every lane
 };
 
 // Vector u: its own particles' fields own(u)[field], its neighbours' fields
-// j[u][field]; adds the neighbours' forces to sum(u)[0..2], in u order.
-template <class V, int H, class Own, class Sum>
-inline void add_lane_law(Own own, const typename V::Reg (&j)[H][8], const LaneConstants<V>& c, Sum sum) {
+// j[u][field]; gives term(u, f_over_r x, f_over_r y, f_over_r z), the
+// neighbours' forces on the own particles, in u order.
+template <class V, int H, class Own, class Term>
+inline void lane_law(Own own, const typename V::Reg (&j)[H][8], const LaneConstants<V>& c, Term term) {
   using R = typename V::Reg;
   R x[H], y[H], z[H], sigma[H], r2[H], half_r2[H], inv_r[H], f_over_r[H];
   typename V::Mask touching[H];
@@ -56,11 +57,19 @@ inline void add_lane_law(Own own, const typename V::Reg (&j)[H][8], const LaneCo
     const R damping = V::mul(V::mul(c.gamma, vn_r), inv_r[u]);
     f_over_r[u] = V::mul_if(touching[u], V::sub(V::mul(c.k, overlap), damping), inv_r[u]);
   }
-  for (int u = 0; u < H; ++u) {  // in row order
-    sum(u)[0] = V::add(sum(u)[0], V::mul(f_over_r[u], x[u]));
-    sum(u)[1] = V::add(sum(u)[1], V::mul(f_over_r[u], y[u]));
-    sum(u)[2] = V::add(sum(u)[2], V::mul(f_over_r[u], z[u]));
-  }
+  for (int u = 0; u < H; ++u)  // in row order
+    term(u, V::mul(f_over_r[u], x[u]), V::mul(f_over_r[u], y[u]), V::mul(f_over_r[u], z[u]));
+}
+
+// The same, adding the neighbours' forces to sum(u)[0..2], in u order.
+template <class V, int H, class Own, class Sum>
+inline void add_lane_law(Own own, const typename V::Reg (&j)[H][8], const LaneConstants<V>& c, Sum sum) {
+  using R = typename V::Reg;
+  lane_law<V, H>(own, j, c, [&](int u, R fx, R fy, R fz) {
+    sum(u)[0] = V::add(sum(u)[0], fx);
+    sum(u)[1] = V::add(sum(u)[1], fy);
+    sum(u)[2] = V::add(sum(u)[2], fz);
+  });
 }
 
 }  // namespace jamdem

@@ -58,6 +58,7 @@ void sort_and_share(Particles& p, double L, double skin, CellGrid& grid, Neighbo
     list.sigma_min = *dmin;
     list.sigma_max = *dmax;
     list.skin = skin;
+    list.pairs = active_isa().kernels->pair_forces;
     grid.resize(CellGrid::cells_per_axis(L, list.sigma_max + skin));
     p.permute(morton_order(p, grid));
     fill_cell_starts(p, grid);
@@ -98,40 +99,107 @@ void list_in_rows(const Particles& p, double L, double skin, const CellGrid& gri
 #pragma omp barrier
 }
 
-// Phase 3: the sliced-ELL copy of the share's windows (see neighbours.hpp).
-void slice_windows(std::size_t n, NeighbourList& list, ThreadShare mine) {
+// Phase 3: the sliced-ELL copy of the share's windows (see neighbours.hpp)
+// of lists of length(i) entries, which fill(i, out) writes to out[0],
+// out[kLanes], ...; lane_of[i]: particle i's lane.
+template <class Length, class Fill>
+void slice_windows(std::size_t n, ThreadShare mine, Length length, Fill fill, std::vector<std::uint32_t>& lane_particle,
+                   std::vector<std::uint32_t>& block_offset, std::vector<std::uint32_t>& sliced,
+                   std::vector<std::uint32_t>& lane_of) {
   constexpr std::uint32_t kLanes = NeighbourList::kLanes, kWindow = NeighbourList::kWindow;
   const std::size_t blocks = (n + kLanes - 1) / kLanes;
-  auto length = [&](std::uint32_t i) { return list.offset[i + 1] - list.offset[i]; };
 #pragma omp single
   {
-    list.lane_particle.assign(blocks * kLanes, NeighbourList::kNoParticle);
-    list.block_offset.assign(blocks + 1, 0);
+    lane_particle.assign(blocks * kLanes, NeighbourList::kNoParticle);
+    block_offset.assign(blocks + 1, 0);
+    lane_of.resize(n);
   }
   for (std::size_t w = mine.first_unit(kWindow); w < mine.last_unit(kWindow); ++w) {
     const std::size_t window_begin = w * kWindow, window_end = std::min(n, window_begin + kWindow);
-    std::uint32_t* lanes = list.lane_particle.data() + window_begin;
+    std::uint32_t* lanes = lane_particle.data() + window_begin;
     std::iota(lanes, lanes + (window_end - window_begin), static_cast<std::uint32_t>(window_begin));
     std::stable_sort(lanes, lanes + (window_end - window_begin),
                      [&](std::uint32_t a, std::uint32_t b) { return length(a) > length(b); });
+    for (std::size_t k = window_begin; k < window_end; ++k) lane_of[lane_particle[k]] = static_cast<std::uint32_t>(k);
     for (std::size_t b = window_begin / kLanes; b * kLanes < window_end; ++b)
-      list.block_offset[b + 1] = length(list.lane_particle[b * kLanes]) * kLanes;  // the block's longest list
+      block_offset[b + 1] = length(lane_particle[b * kLanes]) * kLanes;  // the block's longest list
   }
 #pragma omp barrier
 #pragma omp single
   {
-    std::partial_sum(list.block_offset.begin(), list.block_offset.end(), list.block_offset.begin());
-    list.sliced.resize(list.block_offset[blocks]);
+    std::partial_sum(block_offset.begin(), block_offset.end(), block_offset.begin());
+    sliced.resize(block_offset[blocks]);
   }
   for (std::size_t b = mine.first_unit(kLanes); b < mine.last_unit(kLanes); ++b) {
-    const std::uint32_t rows = (list.block_offset[b + 1] - list.block_offset[b]) / kLanes;
-    const std::uint32_t longest = list.lane_particle[b * kLanes];  // lane 0: always a particle
+    const std::uint32_t rows = (block_offset[b + 1] - block_offset[b]) / kLanes;
+    const std::uint32_t longest = lane_particle[b * kLanes];  // lane 0: always a particle
     for (std::uint32_t l = 0; l < kLanes; ++l) {
-      const std::uint32_t i = list.lane_particle[b * kLanes + l];
+      const std::uint32_t i = lane_particle[b * kLanes + l];
       const bool real = i != NeighbourList::kNoParticle;
-      const std::uint32_t self = real ? i : longest, count = real ? length(i) : 0;
-      for (std::uint32_t r = 0; r < rows; ++r)
-        list.sliced[list.block_offset[b] + r * kLanes + l] = r < count ? list.neighbour[list.offset[i] + r] : self;
+      std::uint32_t* out = sliced.data() + block_offset[b] + l;
+      for (std::uint32_t r = real ? fill(i, out) : 0; r < rows; ++r) out[r * kLanes] = real ? i : longest;
+    }
+  }
+}
+
+void slice_full_windows(std::size_t n, NeighbourList& list, ThreadShare mine) {
+  slice_windows(
+      n, mine, [&](std::uint32_t i) { return list.offset[i + 1] - list.offset[i]; },
+      [&](std::uint32_t i, std::uint32_t* out) {
+        const std::uint32_t count = list.offset[i + 1] - list.offset[i];
+        for (std::uint32_t r = 0; r < count; ++r) out[r * NeighbourList::kLanes] = list.neighbour[list.offset[i] + r];
+        return count;
+      },
+      list.lane_particle, list.block_offset, list.sliced, list.lane_of);
+}
+
+// Phase 3b, for the pair-force kernels: the half lists in sliced-ELL form,
+// then each entry's pair slot. Particle i writes the slots of each of its
+// half-list pairs: its own entry's, and for j of its share j's entry of i,
+// found in j's list (a dozen entries: a scan beat a binary search by id).
+// Every entry of sliced is then written once, by the thread that owns it;
+// the padding keeps the zero slot.
+void slice_pairs(std::size_t n, NeighbourList& list, ThreadShare mine) {
+  constexpr std::uint32_t kLanes = NeighbourList::kLanes;
+  // i's half list: the j > i of its share, and all its ghosts (whose owner
+  // computes the same pair for j: a thread reads only the pair forces it
+  // wrote; neighbours.hpp)
+  const auto in_half = [&](std::size_t i, std::uint32_t j) { return j > i || j < mine.begin; };
+  thread_local std::vector<std::uint32_t> half_length;  // of the share's particles
+  half_length.resize(mine.size());
+  for (std::size_t i = mine.begin; i < mine.end; ++i)
+    half_length[i - mine.begin] = static_cast<std::uint32_t>(
+        std::count_if(list.neighbour.begin() + list.offset[i], list.neighbour.begin() + list.offset[i + 1],
+                      [&](std::uint32_t j) { return in_half(i, j); }));
+  slice_windows(
+      n, mine, [&](std::uint32_t i) { return half_length[i - mine.begin]; },
+      [&](std::uint32_t i, std::uint32_t* out) {
+        std::uint32_t count = 0;
+        for (std::uint32_t e = list.offset[i]; e < list.offset[i + 1]; ++e)
+          if (in_half(i, list.neighbour[e])) out[count++ * kLanes] = list.neighbour[e];
+        return count;
+      },
+      list.half_lane_particle, list.half_block_offset, list.half_sliced, list.half_lane_of);
+#pragma omp single
+  list.pair_slot.resize(list.sliced.size());
+  const std::uint32_t first_slot = list.half_block_offset[mine.first_unit(kLanes)];
+  std::fill(list.pair_slot.begin() + list.block_offset[mine.first_unit(kLanes)],
+            list.pair_slot.begin() + list.block_offset[mine.last_unit(kLanes)], list.half_entries(mine));
+  const auto entry = [&](const std::vector<std::uint32_t>& block_offset, std::uint32_t lane, std::uint32_t row) {
+    return block_offset[lane / kLanes] + row * kLanes + lane % kLanes;
+  };
+  for (std::size_t i = mine.begin; i < mine.end; ++i) {
+    std::uint32_t half_row = 0;
+    for (std::uint32_t e = list.offset[i]; e < list.offset[i + 1]; ++e) {
+      const std::uint32_t j = list.neighbour[e];
+      if (!in_half(i, j)) continue;
+      const std::uint32_t slot = entry(list.half_block_offset, list.half_lane_of[i], half_row++) - first_slot;
+      list.pair_slot[entry(list.block_offset, list.lane_of[i], e - list.offset[i])] = slot;
+      if (j < mine.begin || j >= mine.end) continue;  // a ghost: its owner has its own slot for the pair
+      const std::uint32_t* begin = list.neighbour.data() + list.offset[j];
+      const std::uint32_t* at = std::find(begin, begin + (list.offset[j + 1] - list.offset[j]), i);
+      list.pair_slot[entry(list.block_offset, list.lane_of[j], static_cast<std::uint32_t>(at - begin))] =
+          slot | NeighbourList::kPairSign;
     }
   }
 }
@@ -158,6 +226,12 @@ void remap_to_records(std::size_t n, std::size_t team, NeighbourList& list, Deco
     }
     list.sliced[e] = static_cast<std::uint32_t>(mine.size() + slot[j] - 1);
   }
+  if (list.pairs)  // every half-list entry is some full-list entry: its ghost has its slot
+    for (std::uint32_t e = list.half_block_offset[first_block]; e < list.half_block_offset[last_block]; ++e) {
+      const std::uint32_t j = list.half_sliced[e];
+      list.half_sliced[e] = static_cast<std::uint32_t>(j >= mine.begin && j < mine.end ? j - mine.begin
+                                                                                      : mine.size() + slot[j] - 1);
+    }
   for (std::uint32_t j : ghosts) slot[j] = 0;  // (zeroing all n entries was O(n) per thread)
 #pragma omp barrier
 }
@@ -184,7 +258,8 @@ void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, Nei
   const std::size_t n = p.size();
   const ThreadShare mine = threads.this_thread();
   list_in_rows(p, L, skin, grid, list, mine);
-  slice_windows(n, list, mine);
+  slice_full_windows(n, list, mine);
+  if (list.pairs) slice_pairs(n, list, mine);
   remap_to_records(n, team, list, threads, mine);
   plan_exchange(n, threads);  // phase 5: exports and the ghosts' published records
   record_build(p, L, team, list, threads);

@@ -46,6 +46,32 @@ struct NeighbourList {
   std::vector<std::uint32_t> lane_particle;
   std::vector<std::uint32_t> block_offset;
   std::vector<std::uint32_t> sliced;
+  // Each pair once, for the kernels that compute a pair's force once and
+  // give it to both particles (KernelTable::pair_forces; kernels/
+  // block_forces.hpp, "Pair forces"): particle i's half list holds the j of
+  // its list that lie in its thread's share with j > i, and its ghosts, in
+  // its list's order, in the same sliced-ELL form (half_*: the same windows
+  // and blocks, each window sorted by half-list length), its entries record
+  // indices as sliced's. A pair across two shares is in both threads' half
+  // lists, so that a thread reads only pair forces it wrote: a cache line
+  // written by another core costs hundreds of nanoseconds to read
+  // (decomposition.hpp). pair_slot[e], for each entry e of sliced: the slot
+  // of the entry's pair force in its thread's buffer, the position in
+  // half_sliced of the pair's entry less the thread's first, with kPairSign
+  // set where the force on this particle is that pair force negated (the
+  // pair's entry is in j's half list); padding entries name the slot after
+  // the thread's last, which holds zero. Empty unless `pairs`.
+  static constexpr std::uint32_t kPairSign = std::uint32_t{1} << 31;
+  bool pairs = false;
+  std::vector<std::uint32_t> half_lane_particle;
+  std::vector<std::uint32_t> half_block_offset;
+  std::vector<std::uint32_t> half_sliced;
+  std::vector<std::uint32_t> pair_slot;
+  std::vector<std::uint32_t> lane_of, half_lane_of;  // particle i's lane (block kLanes + lane) in each form
+  // The half-list entries of a thread's share: its pair forces' slots, and the zero after them.
+  std::uint32_t half_entries(ThreadShare mine) const {
+    return half_block_offset[mine.last_unit(kLanes)] - half_block_offset[mine.first_unit(kLanes)];
+  }
   AlignedVector<double> sx0, sy0, sz0;   // reduced positions at the build
   double box_at_build = 0;
   double skin = 0;         // absolute skin length

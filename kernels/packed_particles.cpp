@@ -9,6 +9,7 @@ void PackedParticles::resize(const Particles& p, const Decomposition& threads, i
 #pragma omp single
   {
     local.resize(team);
+    pair_force.resize(team);
     for (auto& b : published) b.resize(Record::kFields * threads.published_records());
   }
   local[t].resize(Record::kFields * (threads.this_thread().size() + threads.ghosts[t].size()));

@@ -70,6 +70,9 @@ static_assert(Record::valid(), "two fields in one record slot, or a slot outside
 struct PackedParticles {
   std::vector<AlignedVector<double>> local;  // thread t's records: its share, then its ghosts
   AlignedVector<double> published[2];      // the exports' records, by step parity (Decomposition::export_begin)
+  // The pair-force kernels' (kernels/block_forces.hpp, "Pair forces"):
+  // thread t's pair forces (x, y, z, 0) by their slots (NeighbourList::pair_slot).
+  std::vector<AlignedVector<double>> pair_force;
 
   // Size each thread's records for `threads`, which this team built, and
   // publish its exports from p into buffer `buffer`, the one the next force

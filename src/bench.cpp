@@ -143,8 +143,9 @@ double run_bench(const Profile& profile, const BenchOptions& o) {
               res.list_entries_per_particle, 1000.0 * static_cast<double>(res.rebuilds) / static_cast<double>(o.steps));
   std::printf("neighbour skin at the end: %.3g <d> (the profile's, the thinnest the engine uses: %.3g)\n", res.skin,
               profile.numerics.skin);
-  std::printf("threads whose force pass prefetches neighbours' records (each thread's last measurement): %d of %d\n",
-              res.prefetching_threads, threads);
+  std::printf("force passes, as each thread's last measurement chose: pair forces on %d of %d threads, prefetching "
+              "neighbours' records on %d\n",
+              res.pair_force_threads, threads, res.prefetching_threads);
   std::printf("particle-steps/s: %.4g\n", median);
   std::printf("ns per particle-step per core: %.2f\n", 1e9 * threads / median);
   std::printf("projected XXXS campaign (phi 0.60 -> 0.70, %.3g steps) at this N: %.1f h\n", xxxs_steps,

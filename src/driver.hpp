@@ -28,7 +28,8 @@ struct RunResult {
   std::int64_t rebuilds = 0;  // neighbour-list builds in this invocation
   double list_entries_per_particle = 0;  // at the end (full lists: both ways)
   double skin = 0;  // the last list's skin, in <d> (src/skin_rule.hpp)
-  int prefetching_threads = 0;  // whose last trial kept prefetching (src/prefetch_choice.hpp)
+  int prefetching_threads = 0;  // whose last trial kept prefetching (src/force_pass_choice.hpp)
+  int pair_force_threads = 0;   // and pair forces
   // With RunOptions::time_passes: the engine's passes, a thread each, and
   // the driver's own output (rows, events, snapshots, flushes) and checkpoints.
   std::vector<PassSeconds> passes;

@@ -159,8 +159,8 @@ void Engine::run(std::int64_t count, bool measure_last) {
       const bool measure = measure_last && k == count - 1;
       const double start = omp_get_wtime();
       compute_contact_forces(packed_, state_.particles, list_, threads_, buffer, law_, L, dt_,
-                             measure ? &contacts_ : nullptr, mine.prefetch.prefetch());
-      if (!measure) mine.prefetch.timed(omp_get_wtime() - start);  // a measuring pass does more
+                             measure ? &contacts_ : nullptr, mine.force_pass.pass());
+      if (!measure) mine.force_pass.timed(omp_get_wtime() - start);  // a measuring pass does more
       mark(&PassSeconds::forces);
       if (measure) step_barrier_.wait(team);  // the measurement read the other shares' particles
       mark(&PassSeconds::waiting);
@@ -200,8 +200,13 @@ void Engine::run(std::int64_t count, bool measure_last) {
 }
 
 int Engine::prefetching_threads() const {
-  return static_cast<int>(
-      std::count_if(tallies_.begin(), tallies_.end(), [](const ThreadTally& t) { return t.prefetch.kept(); }));
+  return static_cast<int>(std::count_if(tallies_.begin(), tallies_.end(),
+                                        [](const ThreadTally& t) { return t.force_pass.kept().prefetch; }));
+}
+
+int Engine::pair_force_threads() const {
+  return static_cast<int>(std::count_if(tallies_.begin(), tallies_.end(),
+                                        [](const ThreadTally& t) { return t.force_pass.kept().pairs; }));
 }
 
 void Engine::check_overlaps(double limit) const {

@@ -31,7 +31,7 @@
 #include "kernels/integrate.hpp"
 #include "kernels/neighbours.hpp"
 #include "kernels/team_barrier.hpp"
-#include "src/prefetch_choice.hpp"
+#include "src/force_pass_choice.hpp"
 #include "src/skin_rule.hpp"
 #include "src/phase_plan.hpp"
 #include "src/profile.hpp"
@@ -82,9 +82,11 @@ class Engine {
   double box_length() const { return state_.box_length(dt_); }
   const State& state() const { return state_; }
   const NeighbourList& neighbours() const { return list_; }
-  // How many threads' last trials kept prefetching (src/prefetch_choice.hpp);
-  // during a trial a thread alternates, whatever it kept.
+  // How many threads' last trials kept prefetching, and pair forces
+  // (src/force_pass_choice.hpp); during a trial a thread takes every kind
+  // in turn, whatever it kept.
   int prefetching_threads() const;
+  int pair_force_threads() const;
   const ContactMeasurements& contacts() const { return contacts_; }
   const Velocities& velocities() const { return velocity_; }  // v(t) of the last measured step
   const ContactLaw& law() const { return law_; }
@@ -118,7 +120,7 @@ class Engine {
     double moved2[2] = {0, 0};  // its largest squared displacement since the build, by step parity
     double busy = 0;            // its compute seconds since the last list build (its speed)
     PassSeconds passes;         // with time_passes
-    PrefetchChoice prefetch;    // whether its force pass prefetches
+    ForcePassChoice force_pass;  // how its force pass goes
   };
   bool time_passes_ = false;
   std::vector<ThreadTally> tallies_;

@@ -18,7 +18,7 @@ add_executable(jamdem_tests
   test_contact_set.cpp
   test_snapshots.cpp
   test_analysis.cpp
-  test_prefetch_choice.cpp
+  test_force_pass_choice.cpp
   test_skin_rule.cpp
   test_thread_tuner.cpp
   test_blow_up.cpp

@@ -78,19 +78,22 @@ TEST(ContactForces, MatchBruteForceThroughACompression) {
 // AVX-512, AVX2, baseline) sums exactly what the scalar pair law gives, entry by entry in list order: the same bits on every build
 // and for every team, whose threads read their neighbours across the share
 // boundaries from ghost copies (kernels/packed_particles.hpp), with and
-// without prefetching the rows ahead.
+// without prefetching the rows ahead, and with each pair's force computed
+// once where the path has pair forces (its sign flipped for the other
+// particle: exact).
 TEST(ContactForces, AreTheScalarPairLawSummedInListOrderToTheBit) {
   Packing pk;
   compress_to(pk.engine, pk.st, 0.66, -0.02);  // jammed: most entries are contacts
   const double skin = pk.engine.neighbours().skin;
   const IsaPath& chosen = active_isa();
-  for (int check = 0; check < 6; ++check) {
-    const int team = 1 + check % 3;
-    const bool prefetch = check % 2 == 1;  // each team both ways
+  for (int check = 0; check < 12; ++check) {
+    const int team = 1 + check % 3;  // each team every kind of pass
+    const ForcePass pass{.prefetch = check / 3 % 2 == 1, .pairs = check / 6 == 1};
     for (int k = 0; k < 50; ++k) pk.engine.advance(false);
     for (const IsaPath& path : isa_paths()) {  // every path this CPU runs
       if (!missing_instructions(path).empty()) continue;
-      SCOPED_TRACE(std::string(path.name) + (prefetch ? ", prefetching" : ""));
+      SCOPED_TRACE(std::string(path.name) + (pass.prefetch ? ", prefetching" : "") +
+                   (pass.pairs && path.kernels->pair_forces ? ", pair forces" : ""));
       use_isa(path);
       Particles p = pk.st.particles;
       const double L = pk.st.box_length(pk.engine.dt()), dt = pk.engine.dt();
@@ -103,7 +106,7 @@ TEST(ContactForces, AreTheScalarPairLawSummedInListOrderToTheBit) {
       {
         rebuild_neighbours(p, L, skin, grid, list, threads);
         packed.resize(p, threads, 0);
-        compute_contact_forces(packed, p, list, threads, 0, law, L, dt, nullptr, prefetch);
+        compute_contact_forces(packed, p, list, threads, 0, law, L, dt, nullptr, pass);
       }
       std::size_t rows_of_four = 0, pair_left = 0, odd_rows = 0, ghosts = 0;  // every path of the kernel must run
       for (std::size_t b = 0; b + 1 < list.block_offset.size(); ++b) {
@@ -114,6 +117,7 @@ TEST(ContactForces, AreTheScalarPairLawSummedInListOrderToTheBit) {
       }
       for (const auto& g : threads.ghosts) ghosts += g.size();
       ASSERT_EQ(threads.team, team);
+      ASSERT_EQ(list.pairs, path.kernels->pair_forces) << "the half lists are built for the paths with pair forces";
       ASSERT_GT(rows_of_four, 0u);
       ASSERT_GT(pair_left, 0u);
       ASSERT_GT(odd_rows, 0u);

@@ -1,0 +1,68 @@
+#pragma once
+// How a thread's force pass goes (kernels/contact_forces.hpp, ForcePass):
+// whether it prefetches its neighbours' records, and, where the ISA path
+// has them, whether it computes each pair once (kernels/block_forces.hpp,
+// "Pair forces"). On Zen 1 the prefetches made the pass 15% faster where a
+// thread's records outgrow its L2 (N = 27000 and more) and about as much
+// slower where they fit (N = 3375), and pair forces the reverse: 20% faster
+// at N = 3375, slower at 27000, where the pair forces outgrow the caches.
+// Where the lines lie depends on the host's caches and the thread's share,
+// so each thread measures instead of guessing. It cycles through the kinds
+// of pass for kTrial passes of each, keeps the one whose median time was
+// shortest, and tries again every kRetry passes, since the shares, the
+// lists and the machine's load change in a run. Taking the kinds in turn
+// compares them under the same conditions; medians ignore a pass the
+// thread lost its core in. No bit depends on the choice, and each thread
+// chooses for itself: a thread reads only the pair forces it wrote.
+#include <algorithm>
+#include <array>
+#include <cstdint>
+
+#include "kernels/contact_forces.hpp"
+#include "kernels/dispatch.hpp"
+
+namespace jamdem {
+
+class ForcePassChoice {
+ public:
+  // kinds: 2 (prefetching or not), or 4 (each also with pair forces); by
+  // default 4 where the chosen ISA path has pair forces.
+  explicit ForcePassChoice(int kinds) : kinds_(std::clamp(kinds, 1, kMaxKinds)) {}
+  ForcePassChoice() : ForcePassChoice(active_isa().kernels->pair_forces ? 4 : 2) {}
+  // How the next pass goes.
+  ForcePass pass() const { return kind(trial_ < kTrial * kinds_ ? trial_ % kinds_ : chosen_); }
+  // What the last finished trial kept (full lists, no prefetching, before the first).
+  ForcePass kept() const { return kind(chosen_); }
+  // The seconds the pass just run took, as pass() said.
+  void timed(double seconds) {
+    if (trial_ < kTrial * kinds_) {
+      seconds_[static_cast<std::size_t>(trial_ % kinds_)][static_cast<std::size_t>(trial_ / kinds_)] = seconds;
+      if (++trial_ == kTrial * kinds_) {
+        chosen_ = 0;
+        for (int k = 1; k < kinds_; ++k)
+          if (median(seconds_[static_cast<std::size_t>(k)]) < median(seconds_[static_cast<std::size_t>(chosen_)]))
+            chosen_ = k;
+      }
+      return;
+    }
+    if (++since_trial_ >= kRetry) trial_ = 0, since_trial_ = 0;
+  }
+  static constexpr int kTrial = 32;                 // passes of each kind a trial
+  static constexpr std::int64_t kRetry = 1 << 14;   // passes between trials
+  static constexpr int kMaxKinds = 4;
+
+ private:
+  using Times = std::array<double, kTrial>;
+  static ForcePass kind(int k) { return {.prefetch = (k & 1) != 0, .pairs = (k & 2) != 0}; }
+  static double median(Times t) {
+    std::nth_element(t.begin(), t.begin() + t.size() / 2, t.end());
+    return t[t.size() / 2];
+  }
+  int kinds_;
+  int trial_ = 0;
+  int chosen_ = 0;
+  std::int64_t since_trial_ = 0;
+  std::array<Times, kMaxKinds> seconds_{};
+};
+
+}  // namespace jamdem

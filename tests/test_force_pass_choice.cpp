@@ -1,0 +1,70 @@
+// How each thread's force pass goes (src/force_pass_choice.hpp), on
+// synthetic pass times: it takes every kind in turn, keeps the fastest by
+// medians, and measures again later. That every kind of pass gives the same
+// bits is tests/test_forces.cpp's.
+#include <gtest/gtest.h>
+
+#include <array>
+
+#include "src/force_pass_choice.hpp"
+
+namespace jamdem::test {
+namespace {
+
+int kind(ForcePass p) { return (p.prefetch ? 1 : 0) + (p.pairs ? 2 : 0); }
+
+// Runs a trial of `kinds` kinds in which a pass of kind k takes seconds[k].
+void run_trial(ForcePassChoice& c, int kinds, const std::array<double, 4>& seconds) {
+  for (int k = 0; k < ForcePassChoice::kTrial * kinds; ++k) {
+    EXPECT_EQ(kind(c.pass()), k % kinds) << "pass " << k << " of the trial";
+    c.timed(seconds[static_cast<std::size_t>(kind(c.pass()))]);
+  }
+}
+
+TEST(ForcePassChoice, KeepsTheFastestKindOfPass) {
+  for (int fastest = 0; fastest < 4; ++fastest) {
+    ForcePassChoice c(4);
+    EXPECT_EQ(kind(c.kept()), 0);  // no trial finished yet
+    std::array<double, 4> seconds{1.0e-3, 1.0e-3, 1.0e-3, 1.0e-3};
+    seconds[static_cast<std::size_t>(fastest)] = 0.9e-3;
+    run_trial(c, 4, seconds);
+    EXPECT_EQ(kind(c.kept()), fastest);
+    for (int k = 0; k < 1000; ++k) {
+      ASSERT_EQ(kind(c.pass()), fastest);
+      c.timed(0.9e-3);
+    }
+  }
+  ForcePassChoice two(2);  // a path without pair forces: never asks for them
+  run_trial(two, 2, {1.0e-3, 1.1e-3, 0.1e-3, 0.1e-3});
+  EXPECT_EQ(kind(two.kept()), 0);
+}
+
+TEST(ForcePassChoice, APassThatLostItsCoreDoesNotDecide) {
+  // Prefetching 5% faster, but three of its passes took 100 times as long
+  // (the thread descheduled): the sums would choose the plain pass, the
+  // medians do not.
+  ForcePassChoice c(2);
+  for (int k = 0; k < 2 * ForcePassChoice::kTrial; ++k) {
+    const bool ahead = c.pass().prefetch;
+    c.timed(ahead ? (k == 1 || k == 7 || k == 31 ? 0.1 : 0.95e-3) : 1.0e-3);
+  }
+  EXPECT_TRUE(c.pass().prefetch);
+}
+
+TEST(ForcePassChoice, MeasuresAgainAndFollowsTheMachine) {
+  ForcePassChoice c(4);
+  run_trial(c, 4, {1.0e-3, 1.0e-3, 0.9e-3, 1.0e-3});
+  for (std::int64_t k = 0; k + 1 < ForcePassChoice::kRetry; ++k) {
+    ASSERT_TRUE(c.pass().pairs) << k;
+    c.timed(0.9e-3);
+  }
+  ASSERT_TRUE(c.pass().pairs);
+  c.timed(0.9e-3);  // the kRetry-th pass after the trial: a new trial starts
+  EXPECT_TRUE(c.kept().pairs);  // until it ends, what the last one kept
+  run_trial(c, 4, {1.0e-3, 0.8e-3, 1.0e-3, 1.2e-3});  // now the pair forces outgrow the caches
+  EXPECT_TRUE(c.pass().prefetch);
+  EXPECT_FALSE(c.pass().pairs);
+}
+
+}  // namespace
+}  // namespace jamdem::test
