@@ -62,7 +62,7 @@ namespace {
 // waits on its first load; fetched 8 rows ahead, the line is there when the
 // row comes. Where a thread's records fit in L2 the prefetches cost more
 // than they save (bench/README.md, "Zen 1, and prefetching the neighbours'
-// records"), so each thread measures which pays (src/prefetch_choice.hpp).
+// records"), so each thread measures which pays (src/force_pass_choice.hpp).
 // A prefetch changes no value.
 constexpr std::uint32_t kPrefetchRows = 8;
 
