@@ -51,6 +51,15 @@ void law_over_rows(const double* records, const std::uint32_t* lane, std::size_t
   if (e < end) rows_at(e, 1);
 }
 
+// The lanes' sums into their particles' p.fx, p.fy, p.fz.
+void store_lane_sums(const std::uint32_t* lane, const double* fx, const double* fy, const double* fz, Particles& p) {
+  for (std::uint32_t l = 0; l < kLanes && lane[l] != NeighbourList::kNoParticle; ++l) {
+    p.fx[lane[l]] = fx[l];
+    p.fy[lane[l]] = fy[l];
+    p.fz[lane[l]] = fz[l];
+  }
+}
+
 void block_forces(const double* records, const NeighbourList& list, std::size_t b, std::size_t share_begin,
                   const ForceConstants& constants, std::uint32_t prefetch_until, Particles& p) {
   alignas(64) double fx[kLanes] = {}, fy[kLanes] = {}, fz[kLanes] = {};
@@ -62,11 +71,7 @@ void block_forces(const double* records, const NeighbourList& list, std::size_t 
                     for (std::uint32_t l = 0; l < kLanes; ++l)
                       fx[l] += tx[row * kLanes + l], fy[l] += ty[row * kLanes + l], fz[l] += tz[row * kLanes + l];
                 });
-  for (std::uint32_t l = 0; l < kLanes && lane[l] != NeighbourList::kNoParticle; ++l) {
-    p.fx[lane[l]] = fx[l];
-    p.fy[lane[l]] = fy[l];
-    p.fz[lane[l]] = fz[l];
-  }
+  store_lane_sums(lane, fx, fy, fz, p);
 }
 
 // Pair forces: half block b's pairs into their slots (entry - first_slot)
@@ -95,11 +100,7 @@ void sum_pair_forces(const NeighbourList& list, std::size_t b, const double* pai
       const bool negate = s & NeighbourList::kPairSign;  // a negation is exact: the other particle's term
       fx[l] += negate ? -f[0] : f[0], fy[l] += negate ? -f[1] : f[1], fz[l] += negate ? -f[2] : f[2];
     }
-  for (std::uint32_t l = 0; l < kLanes && lane[l] != NeighbourList::kNoParticle; ++l) {
-    p.fx[lane[l]] = fx[l];
-    p.fy[lane[l]] = fy[l];
-    p.fz[lane[l]] = fz[l];
-  }
+  store_lane_sums(lane, fx, fy, fz, p);
 }
 
 }  // namespace

@@ -135,8 +135,8 @@ class Driver::Impl {
     r.list_entries_per_particle =
         static_cast<double>(engine_.neighbours().entries()) / static_cast<double>(st_.particles.size());
     r.skin = engine_.neighbours().skin / profile_.scene.mean_diameter;
-    r.prefetching_threads = engine_.prefetching_threads();
-    r.pair_force_threads = engine_.pair_force_threads();
+    r.prefetching_threads = engine_.threads_keeping(&ForcePass::prefetch);
+    r.pair_force_threads = engine_.threads_keeping(&ForcePass::pairs);
     r.wall_seconds = seconds_since(start);
     r.particle_steps_per_second =
         static_cast<double>(r.steps) * static_cast<double>(profile_.scene.particles) / r.wall_seconds;

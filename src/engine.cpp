@@ -199,14 +199,9 @@ void Engine::run(std::int64_t count, bool measure_last) {
   }
 }
 
-int Engine::prefetching_threads() const {
+int Engine::threads_keeping(bool ForcePass::*kind) const {
   return static_cast<int>(std::count_if(tallies_.begin(), tallies_.end(),
-                                        [](const ThreadTally& t) { return t.force_pass.kept().prefetch; }));
-}
-
-int Engine::pair_force_threads() const {
-  return static_cast<int>(std::count_if(tallies_.begin(), tallies_.end(),
-                                        [](const ThreadTally& t) { return t.force_pass.kept().pairs; }));
+                                        [&](const ThreadTally& t) { return t.force_pass.kept().*kind; }));
 }
 
 void Engine::check_overlaps(double limit) const {

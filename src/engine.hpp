@@ -82,11 +82,10 @@ class Engine {
   double box_length() const { return state_.box_length(dt_); }
   const State& state() const { return state_; }
   const NeighbourList& neighbours() const { return list_; }
-  // How many threads' last trials kept prefetching, and pair forces
-  // (src/force_pass_choice.hpp); during a trial a thread takes every kind
-  // in turn, whatever it kept.
-  int prefetching_threads() const;
-  int pair_force_threads() const;
+  // How many threads' last trials kept `kind` (&ForcePass::prefetch or
+  // &ForcePass::pairs; src/force_pass_choice.hpp); during a trial a thread
+  // takes every kind in turn, whatever it kept.
+  int threads_keeping(bool ForcePass::*kind) const;
   const ContactMeasurements& contacts() const { return contacts_; }
   const Velocities& velocities() const { return velocity_; }  // v(t) of the last measured step
   const ContactLaw& law() const { return law_; }
