@@ -81,13 +81,10 @@ void compute_contact_forces(PackedParticles& packed, Particles& p, const Neighbo
   if (pass.pairs && list.pairs) {
     // The thread's own pair forces: it reads only those it wrote
     // (neighbours.hpp), so it needs no other thread to have got as far.
-    AlignedVector<double>& buffer_of_mine = packed.pair_force[static_cast<std::size_t>(omp_get_thread_num())];
-    const std::size_t slots = list.half_entries(mine) + std::size_t{1};  // the last stays zero
-    if (buffer_of_mine.size() != 4 * slots) buffer_of_mine.assign(4 * slots, 0.0);
+    double* pair_force = packed.pair_forces_of_mine(list.half_entries(mine) + std::size_t{1});  // the last stays zero
     // Window by window, the pairs, then their sums: a particle's pairs lie
     // in its own half list or in those of the particles of its share before
     // it (neighbours.hpp), mostly in the windows just before, still in cache.
-    double* pair_force = buffer_of_mine.data();
     const std::uint32_t first_slot = list.half_block_offset[first];  // the entry of slot 0
     const std::uint32_t prefetch_until = pass.prefetch ? list.half_block_offset[last] : 0;
     constexpr std::size_t kBlocks = NeighbourList::kWindow / kLanes;  // a window's

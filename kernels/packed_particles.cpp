@@ -31,4 +31,10 @@ void PackedParticles::refresh(const Particles& p, const Decomposition& threads, 
     std::copy_n(from + std::size_t{Record::kFields} * source[g], Record::kFields, r + Record::kFields * g);
 }
 
+double* PackedParticles::pair_forces_of_mine(std::size_t slots) {
+  AlignedVector<double>& mine = pair_force[static_cast<std::size_t>(omp_get_thread_num())];
+  if (mine.size() != 4 * slots) mine.assign(4 * slots, 0.0);
+  return mine.data();
+}
+
 }  // namespace jamdem

@@ -84,6 +84,12 @@ struct PackedParticles {
   void refresh(const Particles& p, const Decomposition& threads, int buffer);
   // The calling thread's records, indexed as its sliced list entries are.
   const double* records() const { return local[static_cast<std::size_t>(omp_get_thread_num())].data(); }
+  // The calling thread's pair forces, `slots` of them, zero when first
+  // sized. Out of line, in the baseline code, like every std::vector member
+  // the kernels call: an instantiation compiled into an ISA path's objects
+  // could be the copy the linker keeps for the baseline engine too
+  // (tests/check_isa_symbols).
+  double* pair_forces_of_mine(std::size_t slots);
 
   // Particle i's record, from p.
   static void pack(const Particles& p, std::size_t i, double* __restrict to) {
