@@ -41,7 +41,11 @@ add_dependencies(jamdem_tests jamdem)
 # Passive waiting: ctest -j runs several multi-threaded tests on few cores,
 # where spinning OpenMP barriers would starve each other.
 set(test_environment ENVIRONMENT "OMP_WAIT_POLICY=PASSIVE")
-gtest_discover_tests(jamdem_tests DISCOVERY_TIMEOUT 60 PROPERTIES ${test_environment})
+gtest_discover_tests(jamdem_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-IsaPaths.*" PROPERTIES ${test_environment})
+# Its runs take two threads, and beside another test on two cores they wait
+# on the descheduled one at every step: 145 s instead of 28 alone (Zen 1).
+gtest_discover_tests(jamdem_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "IsaPaths.*"
+                     PROPERTIES ${test_environment} PROCESSORS 2)
 # The determinism tests again with the default policy, which spins at
 # barriers before it sleeps: the spinning path is the one users run.
 # Alone (RUN_SERIAL), so that no other test's threads compete with the spin.
