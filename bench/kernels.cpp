@@ -96,7 +96,7 @@ struct Listed {
 #pragma omp parallel num_threads(threads)
     {
       rebuild_neighbours(s.st.particles, L, s.profile.numerics.skin * s.profile.scene.mean_diameter, grid, list,
-                         shares);
+                         shares, true);
       packed.resize(s.st.particles, shares, 0);
     }
   }
@@ -121,7 +121,9 @@ void BM_CellsAndMortonOrder(benchmark::State& state) {
   per_particle(state, s.st.particles.size());
 }
 
-void BM_NeighbourListBuild(benchmark::State& state) {
+// Full lists, and with half_lists also the pair-force kernels' half lists
+// and pair slots (where the ISA path has them).
+void neighbour_list_build(benchmark::State& state, bool half_lists) {
   Setup s(state.range(0));
   CellGrid grid;
   NeighbourList list;
@@ -130,13 +132,15 @@ void BM_NeighbourListBuild(benchmark::State& state) {
   const int threads = static_cast<int>(state.range(1));
   for (auto _ : state) {
 #pragma omp parallel num_threads(threads)
-    rebuild_neighbours(s.st.particles, L, 0.1 * s.profile.scene.mean_diameter, grid, list, shares);
+    rebuild_neighbours(s.st.particles, L, 0.1 * s.profile.scene.mean_diameter, grid, list, shares, half_lists);
   }
   per_particle(state, s.st.particles.size());
   const double n = static_cast<double>(s.st.particles.size());
   state.counters["entries/particle"] = static_cast<double>(list.entries()) / n;
   state.counters["padded/particle"] = static_cast<double>(list.sliced.size()) / n;  // sliced-ELL, with padding
 }
+void BM_NeighbourListBuild(benchmark::State& state) { neighbour_list_build(state, false); }
+void BM_NeighbourListBuildHalfLists(benchmark::State& state) { neighbour_list_build(state, true); }
 
 // The force pass, without and with prefetching the rows ahead, and with
 // pair forces where the path has them (the engine measures which pays,
@@ -241,6 +245,7 @@ void sizes(benchmark::internal::Benchmark* b) {
 
 BENCHMARK(BM_CellsAndMortonOrder)->Apply(sizes);
 BENCHMARK(BM_NeighbourListBuild)->Apply(sizes);
+BENCHMARK(BM_NeighbourListBuildHalfLists)->Apply(sizes);
 BENCHMARK(BM_ContactForces)->Apply(sizes);
 BENCHMARK(BM_ContactForcesPrefetching)->Apply(sizes);
 BENCHMARK(BM_ContactForcesPairs)->Apply(sizes);

@@ -46,7 +46,7 @@ void gather_candidates(const Particles& p, const CellGrid& grid, std::size_t i, 
 // Phase 1, by one thread: the list's contact distances, the cell grid, the
 // particles in Morton order, and the team's shares of them.
 void sort_and_share(Particles& p, double L, double skin, CellGrid& grid, NeighbourList& list, Decomposition& threads,
-                    std::size_t team, const std::vector<double>* busy) {
+                    std::size_t team, bool half_lists, const std::vector<double>* busy) {
   // The caller's threads have all read the list's margin before the single
   // below rewrites the list, and read p's size only after it has reordered p:
   // a thread reading a vector in the middle of its swap got a torn size and
@@ -58,7 +58,7 @@ void sort_and_share(Particles& p, double L, double skin, CellGrid& grid, Neighbo
     list.sigma_min = *dmin;
     list.sigma_max = *dmax;
     list.skin = skin;
-    list.pairs = active_isa().kernels->pair_forces;
+    list.pairs = half_lists && active_isa().kernels->pair_forces;
     grid.resize(CellGrid::cells_per_axis(L, list.sigma_max + skin));
     p.permute(morton_order(p, grid));
     fill_cell_starts(p, grid);
@@ -252,9 +252,9 @@ void record_build(const Particles& p, double L, std::size_t team, NeighbourList&
 }  // namespace
 
 void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, NeighbourList& list,
-                        Decomposition& threads, const std::vector<double>* busy) {
+                        Decomposition& threads, bool half_lists, const std::vector<double>* busy) {
   const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
-  sort_and_share(p, L, skin, grid, list, threads, team, busy);
+  sort_and_share(p, L, skin, grid, list, threads, team, half_lists, busy);
   const std::size_t n = p.size();
   const ThreadShare mine = threads.this_thread();
   list_in_rows(p, L, skin, grid, list, mine);

@@ -94,8 +94,10 @@ struct NeighbourList {
 //
 // The shares are equal, unless `busy` gives each thread's compute time since
 // the last build by the same team (split_shares). Which thread computes a
-// particle changes no bit of any result.
+// particle changes no bit of any result. With `half_lists`, where the ISA
+// path has pair forces, also the half lists and pair slots they need
+// (list.pairs says whether they were built).
 void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, NeighbourList& list,
-                        Decomposition& threads, const std::vector<double>* busy = nullptr);
+                        Decomposition& threads, bool half_lists, const std::vector<double>* busy = nullptr);
 
 }  // namespace jamdem

@@ -144,7 +144,13 @@ void Engine::run(std::int64_t count, bool measure_last) {
                                      skin_rule_.floor());
         std::vector<double> busy(static_cast<std::size_t>(team));
         for (int t = 0; t < team; ++t) busy[static_cast<std::size_t>(t)] = tallies_[static_cast<std::size_t>(t)].busy;
-        rebuild_neighbours(state_.particles, L, skin, grid_, list_, threads_, &busy);
+        // Half lists where some thread may compute pair forces on this list
+        // (src/force_pass_choice.hpp). No thread changes its choice before
+        // the build's first barrier, so every thread reads the same.
+        const bool half_lists = std::any_of(tallies_.begin(), tallies_.begin() + team,
+                                            [](const ThreadTally& t) { return t.force_pass.may_use_pairs(); });
+        rebuild_neighbours(state_.particles, L, skin, grid_, list_, threads_, half_lists, &busy);
+        mine.force_pass.begin_due_trial();
         mine.busy = 0;
         packed_.resize(state_.particles, threads_, buffer);  // this team's records, its exports published
 #pragma omp single

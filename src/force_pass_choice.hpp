@@ -14,6 +14,12 @@
 // compares them under the same conditions; medians ignore a pass the
 // thread lost its core in. No bit depends on the choice, and each thread
 // chooses for itself: a thread reads only the pair forces it wrote.
+//
+// Pair forces need half lists, which cost a quarter of a list build more
+// (bench/README.md, step 28): a list is built with them only while some
+// thread may run a pass with pair forces (may_use_pairs). So a trial due
+// waits for the next list build (begin_due_trial), and runs on a list that
+// has them.
 #include <algorithm>
 #include <array>
 #include <cstdint>
@@ -30,12 +36,19 @@ class ForcePassChoice {
   explicit ForcePassChoice(int kinds) : kinds_(std::clamp(kinds, 1, kMaxKinds)) {}
   ForcePassChoice() : ForcePassChoice(active_isa().kernels->pair_forces ? 4 : 2) {}
   // How the next pass goes.
-  ForcePass pass() const { return kind(trial_ < kTrial * kinds_ ? trial_ % kinds_ : chosen_); }
+  ForcePass pass() const { return kind(in_trial() ? trial_ % kinds_ : chosen_); }
   // What the last finished trial kept (full lists, no prefetching, before the first).
   ForcePass kept() const { return kind(chosen_); }
+  // Whether a pass with pair forces may come before the next list build:
+  // in a trial, one due, or pair forces kept.
+  bool may_use_pairs() const { return kinds_ == 4 && (in_trial() || due_ || kept().pairs); }
+  // At a list build: the trial due, if any, begins.
+  void begin_due_trial() {
+    if (due_) trial_ = 0, due_ = false, since_trial_ = 0;
+  }
   // The seconds the pass just run took, as pass() said.
   void timed(double seconds) {
-    if (trial_ < kTrial * kinds_) {
+    if (in_trial()) {
       seconds_[static_cast<std::size_t>(trial_ % kinds_)][static_cast<std::size_t>(trial_ / kinds_)] = seconds;
       if (++trial_ == kTrial * kinds_) {
         chosen_ = 0;
@@ -45,7 +58,7 @@ class ForcePassChoice {
       }
       return;
     }
-    if (++since_trial_ >= kRetry) trial_ = 0, since_trial_ = 0;
+    if (++since_trial_ >= kRetry) due_ = true, since_trial_ = 0;
   }
   static constexpr int kTrial = 32;                 // passes of each kind a trial
   static constexpr std::int64_t kRetry = 1 << 14;   // passes between trials
@@ -53,6 +66,7 @@ class ForcePassChoice {
 
  private:
   using Times = std::array<double, kTrial>;
+  bool in_trial() const { return trial_ < kTrial * kinds_; }
   static ForcePass kind(int k) { return {.prefetch = (k & 1) != 0, .pairs = (k & 2) != 0}; }
   static double median(Times t) {
     std::nth_element(t.begin(), t.begin() + t.size() / 2, t.end());
@@ -61,6 +75,7 @@ class ForcePassChoice {
   int kinds_;
   int trial_ = 0;
   int chosen_ = 0;
+  bool due_ = false;  // kRetry passes since the last trial: one begins at the next list build
   std::int64_t since_trial_ = 0;
   std::array<Times, kMaxKinds> seconds_{};
 };

@@ -66,7 +66,7 @@ void Minimiser::rebuild_if_due(int team, double moved2, int buffer, Tally& mine)
   if (list_.builds > 0 && threads_.team == team && !republish_ && 2 * L * std::sqrt(moved2) < list_.displacement_margin(L))
     return;
   barrier_.wait(team);  // every thread has read the tallies before any resets its own
-  rebuild_neighbours(state_.particles, L, skin_, grid_, list_, threads_);
+  rebuild_neighbours(state_.particles, L, skin_, grid_, list_, threads_, false);  // full lists only
   packed_.resize(state_.particles, threads_, buffer);  // the records the next force pass reads
   mine.moved2 = 0;
 #pragma omp single

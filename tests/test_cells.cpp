@@ -80,7 +80,7 @@ TEST(Shares, FollowTheThreadsMeasuredSpeedsInWholeWindows) {
   Decomposition threads;
   const auto build = [&](int team, const std::vector<double>* busy) {
 #pragma omp parallel num_threads(team)
-    rebuild_neighbours(st.particles, L, 0.1, grid, list, threads, busy);
+    rebuild_neighbours(st.particles, L, 0.1, grid, list, threads, true, busy);
   };
   const std::size_t n = st.particles.size(), window = NeighbourList::kWindow;
   build(2, nullptr);

@@ -59,11 +59,39 @@ TEST(ForcePassChoice, MeasuresAgainAndFollowsTheMachine) {
     c.timed(0.9e-3);
   }
   ASSERT_TRUE(c.pass().pairs);
-  c.timed(0.9e-3);  // the kRetry-th pass after the trial: a new trial starts
+  c.timed(0.9e-3);  // the kRetry-th pass after the trial: a new trial is due
+  for (int k = 0; k < 100; ++k) {  // and waits for the next list build
+    ASSERT_EQ(kind(c.pass()), 2) << k;
+    c.timed(0.9e-3);
+  }
+  c.begin_due_trial();
   EXPECT_TRUE(c.kept().pairs);  // until it ends, what the last one kept
   run_trial(c, 4, {1.0e-3, 0.8e-3, 1.0e-3, 1.2e-3});  // now the pair forces outgrow the caches
   EXPECT_TRUE(c.pass().prefetch);
   EXPECT_FALSE(c.pass().pairs);
+  c.begin_due_trial();  // none due: nothing begins
+  EXPECT_EQ(kind(c.pass()), 1);
+}
+
+// Lists are built with half lists only while a pass may use them: from the
+// first trial, while pair forces are kept, and from a list build at which a
+// trial is due until the trial has chosen.
+TEST(ForcePassChoice, AsksForHalfListsOnlyWhileAPassMayUseThem) {
+  ForcePassChoice c(4);
+  EXPECT_TRUE(c.may_use_pairs());  // the first trial
+  run_trial(c, 4, {1.0e-3, 0.9e-3, 1.0e-3, 1.0e-3});
+  EXPECT_FALSE(c.may_use_pairs());  // prefetching kept, without pair forces
+  for (std::int64_t k = 0; k < ForcePassChoice::kRetry; ++k) {
+    ASSERT_FALSE(c.pass().pairs);
+    c.timed(0.9e-3);
+  }
+  EXPECT_TRUE(c.may_use_pairs());  // a trial due: the next list needs them
+  c.begin_due_trial();
+  EXPECT_TRUE(c.may_use_pairs());
+  run_trial(c, 4, {1.0e-3, 1.0e-3, 0.8e-3, 1.0e-3});
+  EXPECT_TRUE(c.may_use_pairs());  // pair forces kept
+  ForcePassChoice two(2);  // a path without pair forces never asks for them
+  EXPECT_FALSE(two.may_use_pairs());
 }
 
 }  // namespace

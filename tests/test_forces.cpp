@@ -104,7 +104,7 @@ TEST(ContactForces, AreTheScalarPairLawSummedInListOrderToTheBit) {
       PackedParticles packed;
 #pragma omp parallel num_threads(team)
       {
-        rebuild_neighbours(p, L, skin, grid, list, threads);
+        rebuild_neighbours(p, L, skin, grid, list, threads, pass.pairs);
         packed.resize(p, threads, 0);
         compute_contact_forces(packed, p, list, threads, 0, law, L, dt, nullptr, pass);
       }
@@ -117,7 +117,8 @@ TEST(ContactForces, AreTheScalarPairLawSummedInListOrderToTheBit) {
       }
       for (const auto& g : threads.ghosts) ghosts += g.size();
       ASSERT_EQ(threads.team, team);
-      ASSERT_EQ(list.pairs, path.kernels->pair_forces) << "the half lists are built for the paths with pair forces";
+      ASSERT_EQ(list.pairs, pass.pairs && path.kernels->pair_forces)
+          << "the half lists are built where asked for, on the paths with pair forces";
       ASSERT_GT(rows_of_four, 0u);
       ASSERT_GT(pair_left, 0u);
       ASSERT_GT(odd_rows, 0u);
@@ -224,7 +225,7 @@ TEST(NeighbourList, EveryIsaPathListsExactlyThePairsWithinRange) {
     CellGrid grid;
     NeighbourList list;
     Decomposition threads;
-    rebuild_neighbours(p, L, skin, grid, list, threads);
+    rebuild_neighbours(p, L, skin, grid, list, threads, false);
     ASSERT_GE(grid.n, 3) << "the test is for the cell search";
     std::size_t listed = 0;
     for (std::size_t i = 0; i < p.size(); ++i) {
