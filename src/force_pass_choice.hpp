@@ -15,8 +15,9 @@
 // thread lost its core in. No bit depends on the choice, and each thread
 // chooses for itself: a thread reads only the pair forces it wrote.
 //
-// Pair forces need half lists, which cost a quarter of a list build more
-// (bench/README.md, step 28): a list is built with them only while some
+// Pair forces need half lists, which make a list build 30-40% dearer
+// (bench/README.md, "Half lists only where a pass may use them"): a list
+// is built with them only while some
 // thread may run a pass with pair forces (may_use_pairs). So a trial due
 // waits for the next list build (begin_due_trial), and runs on a list that
 // has them.
