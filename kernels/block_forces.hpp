@@ -20,8 +20,8 @@
 // rows in list.sliced, up to which each kernel prefetches the records that
 // rows kPrefetchRows ahead name (prefetch_rows below).
 //
-// Pair forces (the AVX2 and baseline kernels; kernels/isa_kernels.hpp,
-// kPairForces). A full list computes each contact twice, once for each
+// Pair forces (every path; each thread chooses whether to use them,
+// src/force_pass_choice.hpp). A full list computes each contact twice, once for each
 // particle. The pair law gives the two exactly opposite terms: the minimum
 // image, the relative displacement and their products change sign exactly,
 // sigma and r^2 not at all, so particle j's term is particle i's negated,

@@ -8,6 +8,7 @@
 
 #include "kernels/block_forces.hpp"
 #include "kernels/lane_law.hpp"
+#include "kernels/sum_pair_forces_256.hpp"
 
 namespace jamdem::JAMDEM_ISA_NS {
 namespace {
@@ -85,17 +86,71 @@ inline void add_rows(const __m512d own[8], const LaneConstants<Avx512>& c, const
   add_lane_law<Avx512, R>([&](int) { return own; }, j, c, [&](int) { return f; });
 }
 
+inline LaneConstants<Avx512> lane_constants(const ForceConstants& constants) {
+  return {_mm512_set1_pd(0.5),         _mm512_set1_pd(1.5),       _mm512_set1_pd(constants.L),
+          _mm512_set1_pd(constants.v_scale), _mm512_set1_pd(constants.k), _mm512_set1_pd(constants.gamma)};
+}
+
+// The fields of the particles of a block's lanes (lane: its kLanes
+// particles), spare lanes copying lane 0.
+inline void load_own(const double* records, const std::uint32_t* lane, std::size_t share_begin, __m512d fields[8]) {
+  std::uint32_t own[kLanes];  // record indices
+  for (std::uint32_t l = 0; l < kLanes; ++l)
+    own[l] = static_cast<std::uint32_t>((lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0]) - share_begin);
+  load_fields(records, own, fields);
+}
+
+// Pair forces: rows [e, e + R kLanes) of the half lists into their slots
+// (entry - first_slot) of pair_force, (x, y, z, 0) each.
+template <int R>
+inline void store_pair_rows(const __m512d own[8], const LaneConstants<Avx512>& c, const double* records,
+                            const std::uint32_t* half_sliced, std::uint32_t e, std::uint32_t prefetch_until,
+                            double* pair_force, std::uint32_t first_slot) {
+  prefetch_rows(records, half_sliced, e, R, prefetch_until);
+  const std::uint32_t* js = half_sliced + e;
+  __m512d j[R][8];
+  for (int u = 0; u < R; ++u) load_fields(records, js + u * kLanes, j[u]);
+  lane_law<Avx512, R>([&](int) { return own; }, j, c, [&](int u, __m512d fx, __m512d fy, __m512d fz) {
+    double* out = pair_force + 4 * std::size_t{e - first_slot + u * kLanes};  // entries e + 8 u ...
+    const __m512d zero = _mm512_setzero_pd();
+    const __m512d xy_even = _mm512_unpacklo_pd(fx, fy), xy_odd = _mm512_unpackhi_pd(fx, fy);  // x0 y0 x2 y2 ...
+    const __m512d z_even = _mm512_unpacklo_pd(fz, zero), z_odd = _mm512_unpackhi_pd(fz, zero);  // z0 0 z2 0 ...
+    const __m512i lo = _mm512_set_epi64(11, 10, 3, 2, 9, 8, 1, 0), hi = _mm512_set_epi64(15, 14, 7, 6, 13, 12, 5, 4);
+    const __m512d s02 = _mm512_permutex2var_pd(xy_even, lo, z_even), s46 = _mm512_permutex2var_pd(xy_even, hi, z_even);
+    const __m512d s13 = _mm512_permutex2var_pd(xy_odd, lo, z_odd), s57 = _mm512_permutex2var_pd(xy_odd, hi, z_odd);
+    _mm256_store_pd(out, _mm512_castpd512_pd256(s02));
+    _mm256_store_pd(out + 4, _mm512_castpd512_pd256(s13));
+    _mm256_store_pd(out + 8, _mm512_extractf64x4_pd(s02, 1));
+    _mm256_store_pd(out + 12, _mm512_extractf64x4_pd(s13, 1));
+    _mm256_store_pd(out + 16, _mm512_castpd512_pd256(s46));
+    _mm256_store_pd(out + 20, _mm512_castpd512_pd256(s57));
+    _mm256_store_pd(out + 24, _mm512_extractf64x4_pd(s46, 1));
+    _mm256_store_pd(out + 28, _mm512_extractf64x4_pd(s57, 1));
+  });
+}
+
+void pair_block_forces(const double* records, const NeighbourList& list, std::size_t b, std::size_t share_begin,
+                       const ForceConstants& constants, std::uint32_t prefetch_until, double* pair_force,
+                       std::uint32_t first_slot) {
+  __m512d fields[8];
+  load_own(records, list.half_lane_particle.data() + b * kLanes, share_begin, fields);
+  const LaneConstants<Avx512> c = lane_constants(constants);
+  const std::uint32_t* js = list.half_sliced.data();
+  std::uint32_t e = list.half_block_offset[b];
+  const std::uint32_t end = list.half_block_offset[b + 1];
+  for (; e + 4 * kLanes <= end; e += 4 * kLanes)
+    store_pair_rows<4>(fields, c, records, js, e, prefetch_until, pair_force, first_slot);
+  for (; e + 2 * kLanes <= end; e += 2 * kLanes)
+    store_pair_rows<2>(fields, c, records, js, e, prefetch_until, pair_force, first_slot);
+  if (e < end) store_pair_rows<1>(fields, c, records, js, e, prefetch_until, pair_force, first_slot);
+}
+
 void block_forces(const double* records, const NeighbourList& list, std::size_t b, std::size_t share_begin,
                   const ForceConstants& constants, std::uint32_t prefetch_until, Particles& p) {
   const std::uint32_t* lane = list.lane_particle.data() + b * kLanes;
-  std::uint32_t own[kLanes];  // record indices; spare lanes copy lane 0
-  for (std::uint32_t l = 0; l < kLanes; ++l)
-    own[l] = static_cast<std::uint32_t>((lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0]) - share_begin);
   __m512d fields[8];
-  load_fields(records, own, fields);
-  const LaneConstants<Avx512> c{_mm512_set1_pd(0.5),         _mm512_set1_pd(1.5),
-                                _mm512_set1_pd(constants.L), _mm512_set1_pd(constants.v_scale),
-                                _mm512_set1_pd(constants.k), _mm512_set1_pd(constants.gamma)};
+  load_own(records, lane, share_begin, fields);
+  const LaneConstants<Avx512> c = lane_constants(constants);
   __m512d f[3] = {_mm512_setzero_pd(), _mm512_setzero_pd(), _mm512_setzero_pd()};
   const std::uint32_t* js = list.sliced.data();
   std::uint32_t e = list.block_offset[b];
@@ -103,12 +158,15 @@ void block_forces(const double* records, const NeighbourList& list, std::size_t 
   for (; e + 4 * kLanes <= end; e += 4 * kLanes) add_rows<4>(fields, c, records, js, e, prefetch_until, f);
   for (; e + 2 * kLanes <= end; e += 2 * kLanes) add_rows<2>(fields, c, records, js, e, prefetch_until, f);
   if (e < end) add_rows<1>(fields, c, records, js, e, prefetch_until, f);
-  const __m256i lanes = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(lane));
-  const __mmask8 used =
-      _mm256_cmpneq_epu32_mask(lanes, _mm256_set1_epi32(static_cast<int>(NeighbourList::kNoParticle)));
-  _mm512_mask_i32scatter_pd(p.fx.data(), used, lanes, f[0], 8);
-  _mm512_mask_i32scatter_pd(p.fy.data(), used, lanes, f[1], 8);
-  _mm512_mask_i32scatter_pd(p.fz.data(), used, lanes, f[2], 8);
+  // Plain stores, not scatters: AMD's scatters are microcoded, and three of
+  // them cost Zen 5 about 5% of the kernel (bench/README.md, step 21).
+  alignas(64) double sum[3][kLanes];
+  for (int c = 0; c < 3; ++c) _mm512_store_pd(sum[c], f[c]);
+  for (std::uint32_t l = 0; l < kLanes && lane[l] != NeighbourList::kNoParticle; ++l) {
+    p.fx[lane[l]] = sum[0][l];
+    p.fy[lane[l]] = sum[1][l];
+    p.fz[lane[l]] = sum[2][l];
+  }
 }
 #pragma GCC diagnostic pop
 

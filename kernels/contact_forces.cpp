@@ -77,7 +77,6 @@ void compute_contact_forces(PackedParticles& packed, Particles& p, const Neighbo
   const ThreadShare mine = threads.this_thread();
   const double* records = packed.records();
   const std::size_t first = mine.first_unit(kLanes), last = mine.last_unit(kLanes);
-#if JAMDEM_PAIR_FORCES
   if (pass.pairs && list.pairs) {
     // The thread's own pair forces: it reads only those it wrote
     // (neighbours.hpp), so it needs no other thread to have got as far.
@@ -94,9 +93,7 @@ void compute_contact_forces(PackedParticles& packed, Particles& p, const Neighbo
         pair_block_forces(records, list, b, mine.begin, constants, prefetch_until, pair_force, first_slot);
       for (std::size_t b = w; b < w_end; ++b) sum_pair_forces(list, b, pair_force, p);
     }
-  } else
-#endif
-  {
+  } else {
     const std::uint32_t prefetch_until = pass.prefetch ? list.block_offset[last] : 0;
     for (std::size_t b = first; b < last; ++b) block_forces(records, list, b, mine.begin, constants, prefetch_until, p);
   }

@@ -33,9 +33,6 @@ struct KernelTable {
   // returns how many.
   std::size_t (*keep_within_range)(const Particles& p, std::size_t i, const std::uint32_t* candidates,
                                    std::size_t count, double L, double skin, std::uint32_t* found);
-  // Whether the force pass computes each pair once (kernels/block_forces.hpp,
-  // "Pair forces"): the neighbour build then adds the half lists.
-  bool pair_forces;
 };
 
 struct IsaPath {

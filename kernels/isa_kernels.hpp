@@ -28,14 +28,6 @@ double integrate(Particles& p, const NeighbourList& list, const Decomposition& t
 std::size_t keep_within_range(const Particles& p, std::size_t i, const std::uint32_t* candidates, std::size_t count,
                               double L, double skin, std::uint32_t* found);
 
-// Whether this path's force pass computes each pair once (kernels/block_forces.hpp).
-#if defined(__AVX512F__)
-#define JAMDEM_PAIR_FORCES 0
-#else
-#define JAMDEM_PAIR_FORCES 1
-#endif
-constexpr bool kPairForces = JAMDEM_PAIR_FORCES;
-
 extern const KernelTable kKernels;  // kernels/kernel_table.cpp
 
 }  // namespace jamdem::JAMDEM_ISA_NS

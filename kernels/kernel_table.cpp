@@ -3,6 +3,6 @@
 
 namespace jamdem::JAMDEM_ISA_NS {
 
-extern const KernelTable kKernels{compute_contact_forces, integrate, keep_within_range, kPairForces};
+extern const KernelTable kKernels{compute_contact_forces, integrate, keep_within_range};
 
 }  // namespace jamdem::JAMDEM_ISA_NS

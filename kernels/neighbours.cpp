@@ -58,7 +58,7 @@ void sort_and_share(Particles& p, double L, double skin, CellGrid& grid, Neighbo
     list.sigma_min = *dmin;
     list.sigma_max = *dmax;
     list.skin = skin;
-    list.pairs = half_lists && active_isa().kernels->pair_forces;
+    list.pairs = half_lists;
     grid.resize(CellGrid::cells_per_axis(L, list.sigma_max + skin));
     p.permute(morton_order(p, grid));
     fill_cell_starts(p, grid);

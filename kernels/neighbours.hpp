@@ -47,8 +47,8 @@ struct NeighbourList {
   std::vector<std::uint32_t> block_offset;
   std::vector<std::uint32_t> sliced;
   // Each pair once, for the kernels that compute a pair's force once and
-  // give it to both particles (KernelTable::pair_forces; kernels/
-  // block_forces.hpp, "Pair forces"): particle i's half list holds the j of
+  // give it to both particles (kernels/block_forces.hpp, "Pair
+  // forces"): particle i's half list holds the j of
   // its list that lie in its thread's share with j > i, and its ghosts, in
   // its list's order, in the same sliced-ELL form (half_*: the same windows
   // and blocks, each window sorted by half-list length), its entries record

@@ -1,11 +1,13 @@
 #pragma once
 // How a thread's force pass goes (kernels/contact_forces.hpp, ForcePass):
-// whether it prefetches its neighbours' records, and, where the ISA path
-// has them, whether it computes each pair once (kernels/block_forces.hpp,
-// "Pair forces"). On Zen 1 the prefetches made the pass 15% faster where a
-// thread's records outgrow its L2 (N = 27000 and more) and about as much
-// slower where they fit (N = 3375), and pair forces the reverse: 20% faster
-// at N = 3375, slower at 27000, where the pair forces outgrow the caches.
+// whether it prefetches its neighbours' records, and whether it computes
+// each pair once (kernels/block_forces.hpp, "Pair forces"). On Zen 1 the
+// prefetches made the AVX2 pass 15% faster where a thread's records outgrow
+// its L2 (N = 27000 and more) and about as much slower where they fit
+// (N = 3375), and pair forces the reverse: 20% faster at N = 3375, slower
+// at 27000, where the pair forces outgrow the caches. On Zen 5 pair forces
+// made the AVX2 pass 10% faster at both sizes and the AVX-512 pass 5-12%
+// slower, and prefetching made either no faster (bench/README.md, step 21).
 // Where the lines lie depends on the host's caches and the thread's share,
 // so each thread measures instead of guessing. It cycles through the kinds
 // of pass for kTrial passes of each, keeps the one whose median time was
@@ -26,16 +28,13 @@
 #include <cstdint>
 
 #include "kernels/contact_forces.hpp"
-#include "kernels/dispatch.hpp"
 
 namespace jamdem {
 
 class ForcePassChoice {
  public:
-  // kinds: 2 (prefetching or not), or 4 (each also with pair forces); by
-  // default 4 where the chosen ISA path has pair forces.
-  explicit ForcePassChoice(int kinds) : kinds_(std::clamp(kinds, 1, kMaxKinds)) {}
-  ForcePassChoice() : ForcePassChoice(active_isa().kernels->pair_forces ? 4 : 2) {}
+  // kinds: 2 (prefetching or not), or 4 (each also with pair forces, the default).
+  explicit ForcePassChoice(int kinds = kMaxKinds) : kinds_(std::clamp(kinds, 1, kMaxKinds)) {}
   // How the next pass goes.
   ForcePass pass() const { return kind(in_trial() ? trial_ % kinds_ : chosen_); }
   // What the last finished trial kept (full lists, no prefetching, before the first).

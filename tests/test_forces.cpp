@@ -93,7 +93,7 @@ TEST(ContactForces, AreTheScalarPairLawSummedInListOrderToTheBit) {
     for (const IsaPath& path : isa_paths()) {  // every path this CPU runs
       if (!missing_instructions(path).empty()) continue;
       SCOPED_TRACE(std::string(path.name) + (pass.prefetch ? ", prefetching" : "") +
-                   (pass.pairs && path.kernels->pair_forces ? ", pair forces" : ""));
+                   (pass.pairs ? ", pair forces" : ""));
       use_isa(path);
       Particles p = pk.st.particles;
       const double L = pk.st.box_length(pk.engine.dt()), dt = pk.engine.dt();
@@ -109,16 +109,16 @@ TEST(ContactForces, AreTheScalarPairLawSummedInListOrderToTheBit) {
         compute_contact_forces(packed, p, list, threads, 0, law, L, dt, nullptr, pass);
       }
       std::size_t rows_of_four = 0, pair_left = 0, odd_rows = 0, ghosts = 0;  // every path of the kernel must run
-      for (std::size_t b = 0; b + 1 < list.block_offset.size(); ++b) {
-        const std::uint32_t rows = (list.block_offset[b + 1] - list.block_offset[b]) / NeighbourList::kLanes;
+      const std::vector<std::uint32_t>& rows_at = pass.pairs ? list.half_block_offset : list.block_offset;
+      for (std::size_t b = 0; b + 1 < rows_at.size(); ++b) {  // the lists the pass runs over
+        const std::uint32_t rows = (rows_at[b + 1] - rows_at[b]) / NeighbourList::kLanes;
         rows_of_four += rows >= 4;
         pair_left += rows % 4 >= 2;
         odd_rows += rows % 2;
       }
       for (const auto& g : threads.ghosts) ghosts += g.size();
       ASSERT_EQ(threads.team, team);
-      ASSERT_EQ(list.pairs, pass.pairs && path.kernels->pair_forces)
-          << "the half lists are built where asked for, on the paths with pair forces";
+      ASSERT_EQ(list.pairs, pass.pairs) << "the half lists are built where asked for";
       ASSERT_GT(rows_of_four, 0u);
       ASSERT_GT(pair_left, 0u);
       ASSERT_GT(odd_rows, 0u);
