@@ -77,6 +77,7 @@ set(JAMDEM_KERNEL_SOURCES
   kernels/cells.cpp
   kernels/decomposition.cpp
   kernels/neighbours.cpp
+  kernels/near_rows.cpp
   kernels/packed_particles.cpp
   kernels/contact_measurements.cpp
   kernels/fire.cpp

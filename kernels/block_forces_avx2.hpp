@@ -132,7 +132,7 @@ void block_forces(const double* records, const NeighbourList& list, std::size_t 
     for (auto& sum : half) sum = _mm256_setzero_pd();
   const std::uint32_t* js = list.sliced.data();
   std::uint32_t e = list.block_offset[b];
-  const std::uint32_t end = list.block_offset[b + 1];
+  const std::uint32_t end = list.row_end[b];
   for (; e + 2 * kLanes <= end; e += 2 * kLanes) add_rows<2>(fields, c, records, js, e, prefetch_until, f);
   if (e < end) add_rows<1>(fields, c, records, js, e, prefetch_until, f);
   alignas(32) double sum[3][kLanes];

@@ -154,7 +154,7 @@ void block_forces(const double* records, const NeighbourList& list, std::size_t 
   __m512d f[3] = {_mm512_setzero_pd(), _mm512_setzero_pd(), _mm512_setzero_pd()};
   const std::uint32_t* js = list.sliced.data();
   std::uint32_t e = list.block_offset[b];
-  const std::uint32_t end = list.block_offset[b + 1];
+  const std::uint32_t end = list.row_end[b];
   for (; e + 4 * kLanes <= end; e += 4 * kLanes) add_rows<4>(fields, c, records, js, e, prefetch_until, f);
   for (; e + 2 * kLanes <= end; e += 2 * kLanes) add_rows<2>(fields, c, records, js, e, prefetch_until, f);
   if (e < end) add_rows<1>(fields, c, records, js, e, prefetch_until, f);

@@ -64,7 +64,7 @@ void block_forces(const double* records, const NeighbourList& list, std::size_t 
                   const ForceConstants& constants, std::uint32_t prefetch_until, Particles& p) {
   alignas(64) double fx[kLanes] = {}, fy[kLanes] = {}, fz[kLanes] = {};
   const std::uint32_t* lane = list.lane_particle.data() + b * kLanes;
-  law_over_rows(records, lane, share_begin, list.sliced.data(), list.block_offset[b], list.block_offset[b + 1],
+  law_over_rows(records, lane, share_begin, list.sliced.data(), list.block_offset[b], list.row_end[b],
                 constants, prefetch_until,
                 [&](std::uint32_t, std::uint32_t rows, const double* tx, const double* ty, const double* tz) {
                   for (std::uint32_t row = 0; row < rows; ++row)  // row by row, in order
@@ -93,7 +93,7 @@ void sum_pair_forces(const NeighbourList& list, std::size_t b, const double* pai
   alignas(64) double fx[kLanes] = {}, fy[kLanes] = {}, fz[kLanes] = {};
   const std::uint32_t* lane = list.lane_particle.data() + b * kLanes;
   const std::uint32_t* slot = list.pair_slot.data();
-  for (std::uint32_t e = list.block_offset[b]; e < list.block_offset[b + 1]; e += kLanes)
+  for (std::uint32_t e = list.block_offset[b]; e < list.row_end[b]; e += kLanes)
     for (std::uint32_t l = 0; l < kLanes; ++l) {
       const std::uint32_t s = slot[e + l];
       const double* f = pair_force + 4 * std::size_t{s & ~NeighbourList::kPairSign};

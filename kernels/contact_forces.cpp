@@ -15,6 +15,7 @@
 #include "kernels/block_forces_portable.hpp"
 #endif
 #include "kernels/isa_kernels.hpp"
+#include "kernels/near_masks.hpp"
 #include "kernels/pair_contact.hpp"
 
 namespace jamdem::JAMDEM_ISA_NS {
@@ -98,6 +99,11 @@ void compute_contact_forces(PackedParticles& packed, Particles& p, const Neighbo
     for (std::size_t b = first; b < last; ++b) block_forces(records, list, b, mine.begin, constants, prefetch_until, p);
   }
   if (measure) measure_contacts(p, list, mine, constants, measure);
+}
+
+void near_rows_of_block(const double* records, const NeighbourList& list, std::size_t b, std::size_t share_begin,
+                        double L, double near_skin, std::uint8_t* near) {
+  near_masks(records, list, b, share_begin, L, near_skin, near);
 }
 
 }  // namespace jamdem::JAMDEM_ISA_NS

@@ -33,6 +33,10 @@ struct KernelTable {
   // returns how many.
   std::size_t (*keep_within_range)(const Particles& p, std::size_t i, const std::uint32_t* candidates,
                                    std::size_t count, double L, double skin, std::uint32_t* found);
+  // Near rows' distance test (kernels/near_masks.hpp): bit l of near[r],
+  // whether lane l's entry in built row r of block b lies within near_skin.
+  void (*near_masks)(const double* records, const NeighbourList& list, std::size_t b, std::size_t share_begin,
+                     double L, double near_skin, std::uint8_t* near);
 };
 
 struct IsaPath {

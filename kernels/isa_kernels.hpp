@@ -24,6 +24,9 @@ void compute_contact_forces(PackedParticles& packed, Particles& p, const Neighbo
 double integrate(Particles& p, const NeighbourList& list, const Decomposition& threads, PackedParticles& packed,
                  int buffer, double L, double dt, double background_viscosity, Velocities* velocity,
                  double inv_mass_scale);
+// As KernelTable::near_masks (kernels/near_masks.hpp).
+void near_rows_of_block(const double* records, const NeighbourList& list, std::size_t b, std::size_t share_begin,
+                        double L, double near_skin, std::uint8_t* near);
 // As KernelTable::keep_within_range (kernels/neighbour_range.cpp).
 std::size_t keep_within_range(const Particles& p, std::size_t i, const std::uint32_t* candidates, std::size_t count,
                               double L, double skin, std::uint32_t* found);

@@ -10,10 +10,23 @@
 
 namespace jamdem {
 
-double NeighbourList::displacement_margin(double L) const {
-  const double lambda = L / box_at_build;
+namespace {
+
+// The margin of a list of skin `skin` built at box side `box` (see neighbours.hpp).
+double margin(double L, double box, double skin, double sigma_min, double sigma_max) {
+  const double lambda = L / box;
   const double sigma = lambda < 1 ? sigma_max : sigma_min;
   return lambda * skin + (lambda - 1) * sigma;
+}
+
+}  // namespace
+
+double NeighbourList::displacement_margin(double L) const {
+  return margin(L, box_at_build, skin, sigma_min, sigma_max);
+}
+
+double NeighbourList::built_margin_left(double L, double moved) const {
+  return margin(L, built_box, built_skin, sigma_min, sigma_max) - 2 * moved;
 }
 
 namespace {
@@ -245,6 +258,15 @@ void record_build(const Particles& p, double L, std::size_t team, NeighbourList&
     list.sy0 = p.sy;
     list.sz0 = p.sz;
     list.box_at_build = L;
+    list.row_end.assign(list.block_offset.begin() + 1, list.block_offset.end());  // every row in use
+    list.built_sliced.clear();
+    list.built_pair_slot.clear();
+    list.built_lane_particle.clear();
+    list.built_sx0 = p.sx;
+    list.built_sy0 = p.sy;
+    list.built_sz0 = p.sz;
+    list.built_skin = list.skin;
+    list.built_box = L;
     ++list.builds;
   }
 }

@@ -22,6 +22,7 @@
 
 #include "kernels/cells.hpp"
 #include "kernels/decomposition.hpp"
+#include "kernels/packed_particles.hpp"
 #include "kernels/particles.hpp"
 
 namespace jamdem {
@@ -37,6 +38,8 @@ struct NeighbourList {
   // [block_offset[b], block_offset[b+1]) of kLanes entries, row k the k-th
   // neighbour of each lane's particle, padded with the particle itself
   // (r = 0 adds nothing). Each particle's sum order is still its list order.
+  // The force pass runs over rows [block_offset[b], row_end[b]): all of
+  // them as built, the near rows' after keep_near (below).
   // Entries index the records of the thread that owns the block
   // (kernels/packed_particles.hpp): i - share.begin for a particle i of its
   // share, share.size() + g for its ghost g (kernels/decomposition.hpp).
@@ -46,6 +49,7 @@ struct NeighbourList {
   std::vector<std::uint32_t> lane_particle;
   std::vector<std::uint32_t> block_offset;
   std::vector<std::uint32_t> sliced;
+  std::vector<std::uint32_t> row_end;
   // Each pair once, for the kernels that compute a pair's force once and
   // give it to both particles (kernels/block_forces.hpp, "Pair
   // forces"): particle i's half list holds the j of
@@ -72,16 +76,29 @@ struct NeighbourList {
   std::uint32_t half_entries(ThreadShare mine) const {
     return half_block_offset[mine.last_unit(kLanes)] - half_block_offset[mine.first_unit(kLanes)];
   }
-  AlignedVector<double> sx0, sy0, sz0;   // reduced positions at the build
+  // The rows in use (as built, or near rows): reduced positions, box side
+  // and absolute skin length when they were made.
+  AlignedVector<double> sx0, sy0, sz0;
   double box_at_build = 0;
-  double skin = 0;         // absolute skin length
+  double skin = 0;
+  // Near rows (keep_near): the build's sliced rows, pair slots and lanes, to filter
+  // from again (empty until the first filter after a build); the build's
+  // reduced positions, skin and box side; moved_since_build's per-thread maxima.
+  std::vector<std::uint32_t> built_sliced, built_pair_slot, built_lane_particle;
+  AlignedVector<double> built_sx0, built_sy0, built_sz0;
+  double built_skin = 0, built_box = 0;
+  std::vector<double> built_moved2;
+  std::int64_t near_filters = 0;  // keep_near's calls on this list, as builds counts rebuilds
   double sigma_min = 0;    // smallest and largest contact distance (d_i + d_j) / 2
   double sigma_max = 0;
   std::int64_t builds = 0;
 
   std::size_t entries() const { return neighbour.size(); }
-  // The margin 2 D may reach before the list can miss a contact (see above).
+  // The margin 2 D may reach before the rows in use can miss a contact (see above).
   double displacement_margin(double L) const;
+  // What the build's margin has left with D = moved_since_build: the
+  // thickest skin keep_near may filter with now.
+  double built_margin_left(double L, double moved) const;
 };
 
 // Sort the particles into Morton order of the cell grid, split them among
@@ -99,5 +116,23 @@ struct NeighbourList {
 // (list.pairs says whether they were built).
 void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, NeighbourList& list,
                         Decomposition& threads, bool half_lists, const std::vector<double>* busy = nullptr);
+
+// Near rows: the built rows' entries whose pairs now lie within
+// near_skin, kept in their order, each block's rows as long as its
+// longest lane's (kernels/near_rows.cpp). A pair left out cannot touch
+// before the near rows are used up, so the force sums are the built
+// rows' bits for a fraction of their entries: where a few fast particles
+// use up the skin in tens of steps, a thick build lasts and the force
+// pass runs over thin rows, filtered again as often as they are used up
+// (src/skin_rule.hpp). near_skin must not exceed built_margin_left(L,
+// moved_since_build(...)). The distances are the records' (p's, into
+// packed's records, refreshed from p and published buffer `buffer` as the
+// force pass does). The half lists stay the build's. Team functions, by
+// the team that built the list; each thread filters its own blocks.
+void keep_near(PackedParticles& packed, const Particles& p, int buffer, double L, double near_skin,
+               NeighbourList& list, const Decomposition& threads);
+// The largest reduced displacement since the build, max_i |s_i - s_i(build)|
+// (times L: the build's D), every thread the same.
+double moved_since_build(const Particles& p, NeighbourList& list, const Decomposition& threads);
 
 }  // namespace jamdem

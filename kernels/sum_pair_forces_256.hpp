@@ -19,7 +19,7 @@ void sum_pair_forces(const NeighbourList& list, std::size_t b, const double* pai
   const std::uint32_t* slot = list.pair_slot.data();
   __m256d sum[kLanes];
   for (auto& s : sum) s = _mm256_setzero_pd();
-  for (std::uint32_t e = list.block_offset[b]; e < list.block_offset[b + 1]; e += kLanes)
+  for (std::uint32_t e = list.block_offset[b]; e < list.row_end[b]; e += kLanes)
     for (std::uint32_t l = 0; l < kLanes; ++l) {
       const std::uint32_t s = slot[e + l];
       const __m256d negate = _mm256_castsi256_pd(_mm256_set1_epi64x(static_cast<long long>(std::uint64_t{s >> 31} << 63)));

@@ -139,10 +139,15 @@ double run_bench(const Profile& profile, const BenchOptions& o) {
                          : "",
               threads, static_cast<long long>(o.steps), o.repeat);
   std::printf("kernels: %s\n", isa_in_use().c_str());
+  const auto per_1000_steps = [&](std::int64_t n) { return 1000.0 * static_cast<double>(n) / static_cast<double>(o.steps); };
   std::printf("neighbour-list entries per particle: %.2f, rebuilds per 1000 steps: %.2f\n",
-              res.list_entries_per_particle, 1000.0 * static_cast<double>(res.rebuilds) / static_cast<double>(o.steps));
-  std::printf("neighbour skin at the end: %.3g <d> (the profile's, the thinnest the engine uses: %.3g)\n", res.skin,
-              profile.numerics.skin);
+              res.list_entries_per_particle, per_1000_steps(res.rebuilds));
+  std::printf("near rows (src/skin_rule.hpp): %.2f entries per particle at the end (padding included), filtered %.2f "
+              "times per 1000 steps\n",
+              res.rows_per_particle, per_1000_steps(res.near_filters));
+  std::printf("neighbour skin at the end: %.3g <d>, the build's %.3g (the profile's, the thinnest the engine uses: "
+              "%.3g)\n",
+              res.skin, res.built_skin, profile.numerics.skin);
   std::printf("force passes, as each thread's last measurement chose: pair forces on %d of %d threads, prefetching "
               "neighbours' records on %d\n",
               res.pair_force_threads, threads, res.prefetching_threads);

@@ -134,7 +134,13 @@ class Driver::Impl {
     }
     r.list_entries_per_particle =
         static_cast<double>(engine_.neighbours().entries()) / static_cast<double>(st_.particles.size());
-    r.skin = engine_.neighbours().skin / profile_.scene.mean_diameter;
+    const NeighbourList& list = engine_.neighbours();
+    r.near_filters = list.near_filters;
+    std::size_t rows = 0;
+    for (std::size_t b = 0; b < list.row_end.size(); ++b) rows += list.row_end[b] - list.block_offset[b];
+    r.rows_per_particle = static_cast<double>(rows) / static_cast<double>(st_.particles.size());
+    r.skin = list.skin / profile_.scene.mean_diameter;
+    r.built_skin = list.built_skin / profile_.scene.mean_diameter;
     r.prefetching_threads = engine_.threads_keeping(&ForcePass::prefetch);
     r.pair_force_threads = engine_.threads_keeping(&ForcePass::pairs);
     r.wall_seconds = seconds_since(start);

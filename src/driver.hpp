@@ -26,8 +26,10 @@ struct RunResult {
   double particle_steps_per_second = 0;
   int stopped_by = 0;  // the signal that stopped it, or 0 when it finished
   std::int64_t rebuilds = 0;  // neighbour-list builds in this invocation
+  std::int64_t near_filters = 0;  // and near rows filtered from them (kernels/neighbours.hpp, keep_near)
   double list_entries_per_particle = 0;  // at the end (full lists: both ways)
-  double skin = 0;  // the last list's skin, in <d> (src/skin_rule.hpp)
+  double rows_per_particle = 0;  // the entries the force pass runs over at the end, padding included
+  double skin = 0, built_skin = 0;  // the rows' in use and the last build's, in <d> (src/skin_rule.hpp)
   int prefetching_threads = 0;  // whose last trial kept prefetching (src/force_pass_choice.hpp)
   int pair_force_threads = 0;   // and pair forces
   // With RunOptions::time_passes: the engine's passes, a thread each, and

@@ -118,28 +118,37 @@ void Engine::run(std::int64_t count, bool measure_last) {
         failure = f, done = k, failed_moved2 = moved2;
         break;
       }
-      // The skin of the next list (src/skin_rule.hpp) follows how fast this
-      // one is used up: by the shrinking box and the displacements. Every
-      // thread computes it from the same values: the same decisions.
+      // The rows the force pass runs over are renewed when used up (by the
+      // shrinking box and the displacements), or when too thick for how
+      // fast they are used up (src/skin_rule.hpp): filtered again from the
+      // build as near rows where it still holds the near skin wanted, else
+      // built again. Every thread computes it from the same values: the
+      // same decisions.
       const double margin = list_.displacement_margin(L);
-      const std::int64_t age = state_.step + k - built_at_step_;
+      const std::int64_t age = state_.step + k - rows_at_step_;
       const double left = margin - 2 * moved;
       const double use = std::max(list_.skin - left, 0.0) / static_cast<double>(std::max<std::int64_t>(age, 1));
-      const bool used_up = list_.builds > 0 && left <= 0;
-      const bool too_thick =
-          list_.builds > 0 && age >= SkinRule::kAge && skin_rule_.worth_thinning(list_.skin, left, use);
+      const double near_skin = skin_rule_.near_skin_for(use);
+      const bool near = list_.builds > 0 && near_skin < list_.built_skin;  // near rows would be thinner than the build
+      const bool renew = list_.builds > 0 && (left <= 0 || (age >= SkinRule::kAge &&
+                                                           (near ? skin_rule_.worth_filtering(list_.skin, left, use)
+                                                                 : skin_rule_.worth_thinning(list_.skin, left, use))));
+      // Whether the build still holds every pair within near_skin.
+      const bool can_filter = renew && near &&
+                              near_skin <= list_.built_margin_left(
+                                               L, L * moved_since_build(state_.particles, list_, threads_));
       // A box shrunk below twice a thick list's range: built again, thinner.
-      const bool outgrown = list_.builds > 0 && L < 2 * (largest_diameter_ + list_.skin);
+      const bool outgrown = list_.builds > 0 && L < 2 * (largest_diameter_ + list_.built_skin);
       // A list built by another team (the thread count changed) has the
       // other team's shares and ghosts: build it again (no bit depends on
       // when lists are built).
-      if (list_.builds == 0 || threads_.team != team || republish_ || used_up || too_thick || outgrown) {
-        // Else the last list's skin (the floor for the first list: 0 raised to it).
+      if (list_.builds == 0 || threads_.team != team || republish_ || outgrown || (renew && !can_filter)) {
+        // Else the last build's skin (the floor for the first list: 0 raised to it).
         // The cell search needs the box to exceed twice the range; with the
         // profile's skin it does (checked above). A thicker skin keeps a
         // tenth of L to spare, so that a shrinking box does not outgrow it
         // again at the next step.
-        const double skin = std::max(std::min(used_up || too_thick ? skin_rule_.skin_for(use) : list_.skin,
+        const double skin = std::max(std::min(renew ? skin_rule_.skin_for(use) : list_.built_skin,
                                               0.45 * L - largest_diameter_),
                                      skin_rule_.floor());
         std::vector<double> busy(static_cast<std::size_t>(team));
@@ -157,8 +166,14 @@ void Engine::run(std::int64_t count, bool measure_last) {
         {
           contacts_.resize(state_.particles.size(), list_.entries());
           republish_ = false;  // every thread has taken the decision (the build has barriers)
-          built_at_step_ = state_.step + k;
+          rows_at_step_ = state_.step + k;
         }
+        moved2 = 0;
+        if (renew && near_skin < skin) keep_near(packed_, state_.particles, buffer, L, near_skin, list_, threads_);
+      } else if (renew) {
+        keep_near(packed_, state_.particles, buffer, L, near_skin, list_, threads_);
+#pragma omp single
+        rows_at_step_ = state_.step + k;
         moved2 = 0;
       }
       mark(&PassSeconds::neighbours);
@@ -194,7 +209,7 @@ void Engine::run(std::int64_t count, bool measure_last) {
   if (failure == Failure::BlowUp) {
     const Particles& p = state_.particles;
     throw BlowUp("the state blew up before step " + std::to_string(state_.step) + ": " +
-                 (std::isfinite(failed_moved2) ? "a particle moved a quarter of the box since the last neighbour build"
+                 (std::isfinite(failed_moved2) ? "a particle moved a quarter of the box since the last neighbour rows were made"
                                                : "positions are not finite") +
                  "; particles (ids) " + worst_particles(p, [&](std::size_t i) {
                    const double dx = minimum_image(p.sx[i] - list_.sx0[i]), dy = minimum_image(p.sy[i] - list_.sy0[i]),

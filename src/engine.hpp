@@ -3,7 +3,8 @@
 //
 //   1. L(t) from the step count (the affine map: reduced positions are left alone);
 //   2. neighbour rebuild with Morton reorder, when the rebuild rule says so
-//      (kernels/neighbours.hpp), at the skin of src/skin_rule.hpp;
+//      (kernels/neighbours.hpp), at the skin of src/skin_rule.hpp, or near
+//      rows filtered from the last build (keep_near there);
 //   3. contact forces at t (and, at output steps, the contact measurements);
 //   4. Verlet integration to t + dt (and, at output steps, v(t) and E_k);
 //   5. step += 1, so L becomes L(t + dt).
@@ -102,7 +103,7 @@ class Engine {
   double dt_;
   bool republish_ = false;  // change_dt: the published records hold the old displacements
   SkinRule skin_rule_;
-  std::int64_t built_at_step_ = 0;  // the last list's build
+  std::int64_t rows_at_step_ = 0;  // when the rows in use were made (a build, or near rows)
   CellGrid grid_;
   NeighbourList list_;
   Decomposition threads_;     // the team's shares, ghosts and exports, built with the list

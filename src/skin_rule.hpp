@@ -25,6 +25,13 @@
 // the skin only when lists are used up fast. Each list's skin follows the
 // last one's use alone: the regime changes within a few lists' lives (a
 // preparation ends, an event starts), and an average would lag behind it.
+//
+// Near rows (kernels/neighbours.hpp, keep_near) follow the same model with
+// their own cost: filtering a build's rows costs F entries per particle,
+// not B, so their cheapest skin is sqrt(F / k * u), thinner than the
+// build's. Where it is (lists used up fast), the force pass runs over near
+// rows, filtered again from the build as often as they are used up, and
+// the build lasts as long as its own skin allows.
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
@@ -35,11 +42,16 @@ class SkinRule {
  public:
   // Skins in absolute lengths; mean_diameter sets B / k and the ceiling.
   SkinRule(double floor, double mean_diameter)
-      : floor_(floor), ceiling_(std::max(floor, kCeiling * mean_diameter)), scale_(kCostRatio * mean_diameter) {}
+      : floor_(floor),
+        ceiling_(std::max(floor, kCeiling * mean_diameter)),
+        scale_(kCostRatio * mean_diameter),
+        near_scale_(kNearCostRatio * mean_diameter) {}
 
   double floor() const { return floor_; }
   // The cheapest skin where lists are used up at `use` per step.
   double skin_for(double use) const { return std::clamp(std::sqrt(scale_ * use), floor_, ceiling_); }
+  // The cheapest skin of near rows used up at `use` per step.
+  double near_skin_for(double use) const { return std::clamp(std::sqrt(near_scale_ * use), floor_, ceiling_); }
   // Whether a list of skin `skin`, with `left` of it still unused and used
   // up at `use` per step, is worth building again now at skin_for(use): when
   // the entries saved over its remaining life pay for the build,
@@ -51,12 +63,20 @@ class SkinRule {
     if (!(skin > thinner)) return false;
     return use <= 0 || (skin - thinner) * (left / use) > scale_;
   }
+  // The same for rows that near rows would replace: filtered again at
+  // near_skin_for(use), for F.
+  bool worth_filtering(double skin, double left, double use) const {
+    const double thinner = near_skin_for(use);
+    if (!(skin > thinner)) return false;
+    return use <= 0 || (skin - thinner) * (left / use) > near_scale_;
+  }
   static constexpr std::int64_t kAge = 200;
 
  private:
   static constexpr double kCostRatio = 40;    // B / k, in <d>, as measured fastest
+  static constexpr double kNearCostRatio = 2;  // F / k, in <d>, as measured fastest
   static constexpr double kCeiling = 0.5;     // in <d>: thicker never measured faster
-  double floor_, ceiling_, scale_;
+  double floor_, ceiling_, scale_, near_scale_;
 };
 
 }  // namespace jamdem

@@ -5,6 +5,7 @@ add_executable(jamdem_tests
   support.cpp
   test_two_spheres.cpp
   test_forces.cpp
+  test_near_rows.cpp
   test_conservation.cpp
   test_affine.cpp
   test_observables.cpp

@@ -1,6 +1,6 @@
 // Determinism: the same short campaign on 1, 2 and 3 threads, or with
-// another neighbour skin (so other rebuild times and memory orders), writes
-// bitwise-identical series.
+// another neighbour skin (so other rebuild times, near rows and memory
+// orders), writes bitwise-identical series.
 #include <gtest/gtest.h>
 #include <omp.h>
 
@@ -62,6 +62,9 @@ TEST_F(Determinism, SeriesIsBitwiseIdenticalForAnySkin) {
   const auto thin = run("thin", {"numerics.skin=0.05"});
   const auto thick = run("thick", {"numerics.skin=0.25"});
   expect_identical(thin, thick, "between skins 0.05 and 0.25");
+  // At the build's ceiling of 0.5 <d> (src/skin_rule.hpp) no near rows are
+  // thinner than the build: the force pass always runs over built rows.
+  expect_identical(thin, run("ceiling", {"numerics.skin=0.5"}), "between skins 0.05 and 0.5");
 }
 
 }  // namespace

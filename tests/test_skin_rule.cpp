@@ -41,9 +41,26 @@ TEST(SkinRule, ThinsAThickListWhenTheSavedEntriesPayForTheBuild) {
   EXPECT_FALSE(rule.worth_thinning(0.05, 0.04, 0));  // at the floor already
 }
 
+TEST(SkinRule, NearRowsAreThinnerThanTheBuildWhereListsAreUsedUpFast) {
+  const SkinRule rule(0.1, 1.0);
+  // A skin of 0.1 <d> used up in 24 steps: the build's s* is 0.41 <d>, near
+  // rows' sqrt(2 <d> 0.1 <d> / 24) = 0.09 <d>, raised to the floor.
+  EXPECT_EQ(rule.near_skin_for(0.1 / 24), 0.1);
+  EXPECT_NEAR(rule.near_skin_for(0.1), std::sqrt(2 * 0.1), 1e-15);
+  EXPECT_LT(rule.near_skin_for(0.1 / 2), rule.skin_for(0.1 / 2));
+  EXPECT_EQ(rule.near_skin_for(0), 0.1);  // lists that last: no near rows thinner than the build
+  // Near rows of 0.3 <d> used up at 1e-6 a step are worth filtering again
+  // at 0.1, unless they are used up in 5 more steps anyway (1 <d> step saved, not 2).
+  EXPECT_TRUE(rule.worth_filtering(0.3, 0.25, 1e-6));
+  EXPECT_FALSE(rule.worth_filtering(0.3, 5e-6, 1e-6));
+  EXPECT_FALSE(rule.worth_filtering(0.1, 0.05, 0));  // at the floor already
+}
+
 TEST(SkinRule, TheEngineThickensTheSkinUnderFastCompressionAndListsStayExact) {
   // Compressed fast, the shrinking box eats a thin skin in a few steps; the
-  // rule thickens it, and every contact is still in the lists (brute force).
+  // rule thickens the build's skin, the force pass runs over near rows, and
+  // every contact is still in both (brute force: the contacts measured
+  // over the build's lists, the forces over the near rows).
   const Profile profile = reduced_profile({"scene.particles=400", "scene.seed=7", "numerics.skin=0.02"});
   State st = prepare(profile);
   Engine engine{profile, st};
@@ -54,15 +71,23 @@ TEST(SkinRule, TheEngineThickensTheSkinUnderFastCompressionAndListsStayExact) {
   double thickest = 0;
   for (int k = 0; k < 600; ++k) {
     const double L = st.box_length(engine.dt());
+    const std::vector<std::uint32_t> index = st.particles.index_of_id();
     const Reference ref = brute_force_forces(st, engine.law(), L, engine.dt());
     engine.advance(true);
-    thickest = std::max(thickest, engine.neighbours().skin);
+    thickest = std::max(thickest, engine.neighbours().built_skin);
     long listed = 0;
     for (std::uint32_t c : engine.contacts().contacts) listed += c;
     ASSERT_EQ(listed / 2, ref.contacts) << "step " << k;
+    const Particles& p = st.particles;  // possibly reordered by a rebuild
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      const double scale = 1e-10 * (std::abs(ref.fx[index[p.id[i]]]) + std::abs(ref.fy[index[p.id[i]]]) + 1);
+      ASSERT_NEAR(p.fx[i], ref.fx[index[p.id[i]]], scale) << "step " << k << ", particle id " << p.id[i];
+      ASSERT_NEAR(p.fy[i], ref.fy[index[p.id[i]]], scale) << "step " << k << ", particle id " << p.id[i];
+    }
   }
   EXPECT_GT(thickest, 0.08) << "the skin stayed near the profile's 0.02 <d>";
   EXPECT_LE(thickest, 0.5);
+  EXPECT_GT(engine.neighbours().near_filters, 10) << "the force pass never ran over near rows";
   // Then held at constant volume with the background damping on: once the
   // packing has cooled, the thick list is built again at the profile's skin.
   st.strain_rate = 0;

@@ -1,0 +1,114 @@
+// Near rows: a build's sliced rows filtered to the pairs within a thinner
+// skin (kernels/neighbours.hpp, keep_near).
+#include <algorithm>
+#include <cmath>
+
+#include <omp.h>
+
+#include "kernels/dispatch.hpp"
+#include "kernels/move_helpers.hpp"
+#include "kernels/neighbours.hpp"
+
+namespace jamdem {
+
+double moved_since_build(const Particles& p, NeighbourList& list, const Decomposition& threads) {
+  const ThreadShare mine = threads.this_thread();
+  double most = 0;
+  for (std::size_t i = mine.begin; i < mine.end; ++i)
+    most = std::max(most, moved2_since_build(p.sx[i], p.sy[i], p.sz[i], list.built_sx0[i], list.built_sy0[i],
+                                             list.built_sz0[i]));
+#pragma omp single
+  list.built_moved2.assign(threads.ghosts.size(), 0.0);
+  list.built_moved2[static_cast<std::size_t>(omp_get_thread_num())] = most;
+#pragma omp barrier
+  return std::sqrt(*std::max_element(list.built_moved2.begin(), list.built_moved2.end()));
+}
+
+void keep_near(PackedParticles& packed, const Particles& p, int buffer, double L, double near_skin,
+               NeighbourList& list, const Decomposition& threads) {
+  constexpr std::uint32_t kLanes = NeighbourList::kLanes, kWindow = NeighbourList::kWindow;
+  const ThreadShare mine = threads.this_thread();
+  const bool first_since_build = list.built_sliced.empty();  // read by every thread before the single below
+#pragma omp barrier
+#pragma omp single
+  if (first_since_build) {
+    list.built_sliced.resize(list.sliced.size());
+    list.built_pair_slot.resize(list.pair_slot.size());
+    list.built_lane_particle.resize(list.lane_particle.size());
+  }
+  const auto copy_mine = [&](const std::vector<std::uint32_t>& from, std::vector<std::uint32_t>& to, std::size_t a,
+                             std::size_t b) { std::copy(from.begin() + a, from.begin() + b, to.begin() + a); };
+  const std::size_t first = mine.first_unit(kLanes), last = mine.last_unit(kLanes);
+  if (first_since_build) {  // the build's rows, each thread its own blocks'
+    copy_mine(list.sliced, list.built_sliced, list.block_offset[first], list.block_offset[last]);
+    if (list.pairs) copy_mine(list.pair_slot, list.built_pair_slot, list.block_offset[first], list.block_offset[last]);
+    copy_mine(list.lane_particle, list.built_lane_particle, first * kLanes, last * kLanes);
+  }
+  // The pairs' distances now, from the thread's records (what its force pass reads).
+  packed.refresh(p, threads, buffer);
+  const double* records = packed.records();
+  const auto near_masks = active_isa().kernels->near_masks;
+  const std::uint32_t zero_slot = list.pairs ? list.half_entries(mine) : 0;
+  const std::uint32_t no = NeighbourList::kNoParticle;
+  // Window by window, as the build slices them: each particle's near
+  // entries, then the window's particles longest near list first, kLanes to
+  // a block. A particle keeps no more entries than it had, so the k-th
+  // longest near list is no longer than the k-th longest built one, and
+  // every block's near rows fit in its built rows.
+  thread_local std::vector<std::uint32_t> kept, kept_slot;  // a window's near entries, particle by particle
+  thread_local std::vector<std::uint8_t> near;  // a block's rows' masks
+  std::uint32_t count[kWindow], at[kWindow], order[kWindow];
+  for (std::size_t w = mine.first_unit(kWindow); w < mine.last_unit(kWindow); ++w) {
+    const std::size_t lane0 = w * kWindow, lanes = std::min<std::size_t>(kWindow, list.lane_particle.size() - lane0);
+    const std::size_t room = list.block_offset[std::min(list.block_offset.size() - 1, (lane0 + lanes) / kLanes)] -
+                             list.block_offset[lane0 / kLanes];
+    if (kept.size() < room) kept.resize(room), kept_slot.resize(room), near.resize(room / kLanes);
+    std::uint32_t n = 0;
+    for (std::size_t b = lane0 / kLanes; b * kLanes < lane0 + lanes; ++b) {
+      const std::uint32_t begin = list.block_offset[b], rows = (list.block_offset[b + 1] - begin) / kLanes;
+      near_masks(records, list, b, mine.begin, L, near_skin, near.data());
+      for (std::uint32_t l = 0; l < kLanes; ++l) {
+        const std::uint32_t k = static_cast<std::uint32_t>(b * kLanes + l - lane0);
+        at[k] = n, order[k] = k;
+        for (std::uint32_t r = 0; r < rows; ++r) {  // written always, kept where near
+          const std::uint32_t e = begin + r * kLanes + l;
+          kept[n] = list.built_sliced[e];
+          if (list.pairs) kept_slot[n] = list.built_pair_slot[e];
+          n += (near[r] >> l) & 1u;
+        }
+        count[k] = n - at[k];
+      }
+    }
+    // Longest first, ties in the build's order; spare lanes (count 0) stay last.
+    std::stable_sort(order, order + lanes, [&](std::uint32_t a, std::uint32_t b) { return count[a] > count[b]; });
+    for (std::uint32_t m = 0; m < lanes; ++m) {
+      const std::size_t b = (lane0 + m) / kLanes;
+      const std::uint32_t k = order[m], rows = count[order[m - m % kLanes]];  // the block's longest
+      const std::uint32_t i = list.built_lane_particle[lane0 + k];
+      list.lane_particle[lane0 + m] = i;
+      // padding as the build's: the particle itself, lane 0's in a spare lane
+      const std::uint32_t pad = static_cast<std::uint32_t>(
+          (i != no ? i : list.built_lane_particle[lane0 + order[m - m % kLanes]]) - mine.begin);
+      const std::size_t out = list.block_offset[b] + m % kLanes;
+      for (std::uint32_t r = 0; r < rows; ++r) {
+        const bool entry = r < count[k];
+        list.sliced[out + r * kLanes] = entry ? kept[at[k] + r] : pad;
+        if (list.pairs) list.pair_slot[out + r * kLanes] = entry ? kept_slot[at[k] + r] : zero_slot;
+      }
+      if (m % kLanes == 0) list.row_end[b] = list.block_offset[b] + rows * kLanes;
+    }
+  }
+  // What the near rows' displacements are measured from: each thread its share's.
+  std::copy(p.sx.begin() + mine.begin, p.sx.begin() + mine.end, list.sx0.begin() + mine.begin);
+  std::copy(p.sy.begin() + mine.begin, p.sy.begin() + mine.end, list.sy0.begin() + mine.begin);
+  std::copy(p.sz.begin() + mine.begin, p.sz.begin() + mine.end, list.sz0.begin() + mine.begin);
+  // By one thread, with a barrier to spare: no thread reads them before the step's barrier.
+#pragma omp single
+  {
+    list.skin = near_skin;
+    list.box_at_build = L;
+    ++list.near_filters;
+  }
+}
+
+}  // namespace jamdem
