@@ -2,6 +2,7 @@
 // skin (kernels/neighbours.hpp, keep_near).
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 
 #include <omp.h>
 
@@ -28,22 +29,6 @@ void keep_near(PackedParticles& packed, const Particles& p, int buffer, double L
                NeighbourList& list, const Decomposition& threads) {
   constexpr std::uint32_t kLanes = NeighbourList::kLanes, kWindow = NeighbourList::kWindow;
   const ThreadShare mine = threads.this_thread();
-  const bool first_since_build = list.built_sliced.empty();  // read by every thread before the single below
-#pragma omp barrier
-#pragma omp single
-  if (first_since_build) {
-    list.built_sliced.resize(list.sliced.size());
-    list.built_pair_slot.resize(list.pair_slot.size());
-    list.built_lane_particle.resize(list.lane_particle.size());
-  }
-  const auto copy_mine = [&](const std::vector<std::uint32_t>& from, std::vector<std::uint32_t>& to, std::size_t a,
-                             std::size_t b) { std::copy(from.begin() + a, from.begin() + b, to.begin() + a); };
-  const std::size_t first = mine.first_unit(kLanes), last = mine.last_unit(kLanes);
-  if (first_since_build) {  // the build's rows, each thread its own blocks'
-    copy_mine(list.sliced, list.built_sliced, list.block_offset[first], list.block_offset[last]);
-    if (list.pairs) copy_mine(list.pair_slot, list.built_pair_slot, list.block_offset[first], list.block_offset[last]);
-    copy_mine(list.lane_particle, list.built_lane_particle, first * kLanes, last * kLanes);
-  }
   // The pairs' distances now, from the thread's records (what its force pass reads).
   packed.refresh(p, threads, buffer);
   const double* records = packed.records();
@@ -57,6 +42,7 @@ void keep_near(PackedParticles& packed, const Particles& p, int buffer, double L
   // every block's near rows fit in its built rows.
   thread_local std::vector<std::uint32_t> kept, kept_slot;  // a window's near entries, particle by particle
   thread_local std::vector<std::uint8_t> near;  // a block's rows' masks
+  thread_local std::vector<std::uint32_t> first_of;
   std::uint32_t count[kWindow], at[kWindow], order[kWindow];
   for (std::size_t w = mine.first_unit(kWindow); w < mine.last_unit(kWindow); ++w) {
     const std::size_t lane0 = w * kWindow, lanes = std::min<std::size_t>(kWindow, list.lane_particle.size() - lane0);
@@ -79,8 +65,13 @@ void keep_near(PackedParticles& packed, const Particles& p, int buffer, double L
         count[k] = n - at[k];
       }
     }
-    // Longest first, ties in the build's order; spare lanes (count 0) stay last.
-    std::stable_sort(order, order + lanes, [&](std::uint32_t a, std::uint32_t b) { return count[a] > count[b]; });
+    // Longest first, ties in the build's order (a counting sort: std::stable_sort
+    // took a third of the filter); spare lanes (count 0) stay last.
+    const std::uint32_t longest = *std::max_element(count, count + lanes);
+    first_of.assign(longest + 2, 0);  // by longest - count: where the particles of each count begin
+    for (std::uint32_t k = 0; k < lanes; ++k) ++first_of[longest - count[k] + 1];
+    std::partial_sum(first_of.begin(), first_of.end(), first_of.begin());
+    for (std::uint32_t k = 0; k < lanes; ++k) order[first_of[longest - count[k]]++] = k;
     for (std::uint32_t m = 0; m < lanes; ++m) {
       const std::size_t b = (lane0 + m) / kLanes;
       const std::uint32_t k = order[m], rows = count[order[m - m % kLanes]];  // the block's longest

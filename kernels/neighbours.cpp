@@ -249,22 +249,40 @@ void remap_to_records(std::size_t n, std::size_t team, NeighbourList& list, Deco
 #pragma omp barrier
 }
 
-// Phase 6, by one thread: what the rebuild rule measures from.
-void record_build(const Particles& p, double L, std::size_t team, NeighbourList& list, Decomposition& threads) {
+// Phase 6: what the rebuild rule measures from (the positions now, for the
+// rows in use and for the build), every row in use, and a copy of the rows
+// for keep_near to filter from. Sized by one thread (only a growth is
+// zero-filled), copied by each for its share.
+void keep_built_rows(const Particles& p, NeighbourList& list, ThreadShare mine) {
+  constexpr std::uint32_t kLanes = NeighbourList::kLanes;
+#pragma omp single
+  {
+    for (auto* a : {&list.sx0, &list.sy0, &list.sz0, &list.built_sx0, &list.built_sy0, &list.built_sz0})
+      a->resize(p.size());
+    list.row_end.resize(list.block_offset.size() - 1);
+    list.built_sliced.resize(list.sliced.size());
+    list.built_pair_slot.resize(list.pair_slot.size());
+    list.built_lane_particle.resize(list.lane_particle.size());
+  }
+  const auto copy = [](const auto& from, auto& to, std::size_t a, std::size_t b) {
+    std::copy(from.begin() + a, from.begin() + b, to.begin() + a);
+  };
+  for (const auto& [from, to] : {std::pair{&p.sx, &list.sx0}, {&p.sy, &list.sy0}, {&p.sz, &list.sz0},
+                                 {&p.sx, &list.built_sx0}, {&p.sy, &list.built_sy0}, {&p.sz, &list.built_sz0}})
+    copy(*from, *to, mine.begin, mine.end);
+  const std::size_t first = mine.first_unit(kLanes), last = mine.last_unit(kLanes);
+  std::copy(list.block_offset.begin() + first + 1, list.block_offset.begin() + last + 1, list.row_end.begin() + first);
+  copy(list.sliced, list.built_sliced, list.block_offset[first], list.block_offset[last]);
+  if (list.pairs) copy(list.pair_slot, list.built_pair_slot, list.block_offset[first], list.block_offset[last]);
+  copy(list.lane_particle, list.built_lane_particle, first * kLanes, last * kLanes);
+}
+
+// Phase 7, by one thread: the rest of what the rebuild rule measures from.
+void record_build(double L, std::size_t team, NeighbourList& list, Decomposition& threads) {
 #pragma omp single
   {
     threads.team = static_cast<int>(team);
-    list.sx0 = p.sx;
-    list.sy0 = p.sy;
-    list.sz0 = p.sz;
     list.box_at_build = L;
-    list.row_end.assign(list.block_offset.begin() + 1, list.block_offset.end());  // every row in use
-    list.built_sliced.clear();
-    list.built_pair_slot.clear();
-    list.built_lane_particle.clear();
-    list.built_sx0 = p.sx;
-    list.built_sy0 = p.sy;
-    list.built_sz0 = p.sz;
     list.built_skin = list.skin;
     list.built_box = L;
     ++list.builds;
@@ -284,7 +302,8 @@ void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, Nei
   if (list.pairs) slice_pairs(n, list, mine);
   remap_to_records(n, team, list, threads, mine);
   plan_exchange(n, threads);  // phase 5: exports and the ghosts' published records
-  record_build(p, L, team, list, threads);
+  keep_built_rows(p, list, mine);
+  record_build(L, team, list, threads);
 }
 
 }  // namespace jamdem

@@ -81,9 +81,9 @@ struct NeighbourList {
   AlignedVector<double> sx0, sy0, sz0;
   double box_at_build = 0;
   double skin = 0;
-  // Near rows (keep_near): the build's sliced rows, pair slots and lanes, to filter
-  // from again (empty until the first filter after a build); the build's
-  // reduced positions, skin and box side; moved_since_build's per-thread maxima.
+  // Near rows (keep_near): the build's sliced rows, pair slots and lanes, to
+  // filter from again; the build's reduced positions, skin and box side;
+  // moved_since_build's per-thread maxima.
   std::vector<std::uint32_t> built_sliced, built_pair_slot, built_lane_particle;
   AlignedVector<double> built_sx0, built_sy0, built_sz0;
   double built_skin = 0, built_box = 0;
