@@ -46,7 +46,8 @@ void near_masks(const double* records, const NeighbourList& list, std::size_t b,
     const __m512d reach = _mm512_mul_pd(_mm512_add_pd(own_reach, _mm512_mul_pd(half, j[Record::diameter])), widen);
     const __mmask8 not_self =
         _mm256_cmpneq_epu32_mask(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(js + e)), selves);
-    near[row] = static_cast<std::uint8_t>(_mm512_mask_cmp_pd_mask(not_self, r2, _mm512_mul_pd(reach, reach), _CMP_LT_OQ));
+    const __mmask8 kept = _mm512_mask_cmp_pd_mask(not_self, r2, _mm512_mul_pd(reach, reach), _CMP_LT_OQ);
+    near[row] = static_cast<std::uint8_t>(kept);
   }
 }
 #pragma GCC diagnostic pop
@@ -71,7 +72,8 @@ void near_masks(const double* records, const NeighbourList& list, std::size_t b,
     for (std::uint32_t l = 0; l < kLanes; ++l) {
       const std::size_t j = std::size_t{F} * js[e + l];
       const double dx = sx[l] - r[j + Record::sx], dy = sy[l] - r[j + Record::sy], dz = sz[l] - r[j + Record::sz];
-      const double x = L * (dx - __builtin_rint(dx)), y = L * (dy - __builtin_rint(dy)), z = L * (dz - __builtin_rint(dz));
+      const double x = L * (dx - __builtin_rint(dx)), y = L * (dy - __builtin_rint(dy));
+      const double z = L * (dz - __builtin_rint(dz));
       const double reach_ij = (reach[l] + 0.5 * r[j + Record::diameter]) * (1 + 1e-6);
       const bool kept = js[e + l] != self[l] && x * x + y * y + z * z < reach_ij * reach_ij;
       bits |= static_cast<std::uint32_t>(kept) << l;

@@ -1,6 +1,7 @@
 #include "kernels/packed_particles.hpp"
 
 #include <algorithm>
+#include <cstring>
 
 namespace jamdem {
 
@@ -27,8 +28,12 @@ void PackedParticles::refresh(const Particles& p, const Decomposition& threads, 
   r += Record::kFields * mine.size();
   const double* __restrict from = published[buffer].data();
   const std::vector<std::uint32_t>& source = threads.ghost_record[t];
+  // memcpy of a fixed size, which GCC inlines as moves: std::copy_n became a
+  // call of memmove per ghost, since the buffers might overlap for all it knew
+  // (bench/README.md, step 23).
   for (std::size_t g = 0; g < source.size(); ++g)
-    std::copy_n(from + std::size_t{Record::kFields} * source[g], Record::kFields, r + Record::kFields * g);
+    std::memcpy(r + Record::kFields * g, from + std::size_t{Record::kFields} * source[g],
+                sizeof(double) * Record::kFields);
 }
 
 double* PackedParticles::pair_forces_of_mine(std::size_t slots) {
