@@ -1,7 +1,8 @@
 #pragma once
 // Part of kernels/contact_forces.cpp, compiled once per ISA path: the
 // distance test of near rows (kernels/neighbours.hpp, keep_near), a row of
-// kLanes entries at a time, as a loop that GCC vectorises for the ISA.
+// kLanes entries at a time: explicit AVX-512, else a loop that GCC
+// vectorises for the ISA.
 #include <cstdint>
 
 #include "kernels/neighbours.hpp"
@@ -20,8 +21,8 @@ namespace {
 #pragma GCC diagnostic ignored "-Wuninitialized"
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 // With the AVX-512 force kernel's record loads and transpose
-// (block_forces_avx512.hpp): GCC's own vectorisation of the loop below ran
-// a third as fast.
+// (block_forces_avx512.hpp): with GCC's own vectorisation of the loop below
+// a filter took about 1.4x as long (bench/README.md, step 22).
 void near_masks(const double* records, const NeighbourList& list, std::size_t b, std::size_t share_begin, double L,
                 double near_skin, std::uint8_t* near) {
   const std::uint32_t* lane = list.built_lane_particle.data() + b * kLanes;

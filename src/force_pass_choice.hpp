@@ -7,7 +7,8 @@
 // (N = 3375), and pair forces the reverse: 20% faster at N = 3375, slower
 // at 27000, where the pair forces outgrow the caches. On Zen 5 pair forces
 // made the AVX2 pass 10% faster at both sizes and the AVX-512 pass 5-12%
-// slower, and prefetching made either no faster (bench/README.md, step 21).
+// slower; prefetching made the AVX-512 pass 4-12% slower, the AVX2 one 3%
+// slower at N = 3375 and 4-5% faster at 27000 (bench/README.md, step 21).
 // Where the lines lie depends on the host's caches and the thread's share,
 // so each thread measures instead of guessing. It cycles through the kinds
 // of pass for kTrial passes of each, keeps the one whose median time was
