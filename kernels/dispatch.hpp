@@ -16,6 +16,7 @@
 #include <span>
 #include <string>
 
+#include "kernels/candidates.hpp"
 #include "kernels/contact_forces.hpp"
 #include "kernels/integrate.hpp"
 
@@ -27,12 +28,12 @@ struct KernelTable {
                                  const ContactLaw&, double, double, ContactMeasurements*, ForcePass);
   double (*integrate)(Particles&, const NeighbourList&, const Decomposition&, PackedParticles&, int, double, double,
                       double, Velocities*, double);
-  // A neighbour build's distance test (kernels/neighbours.cpp): of the
-  // `count` candidates j of particle i, those with j != i and r_ij <
-  // sigma_ij + skin, in their order, into `found` (room for `count`);
-  // returns how many.
-  std::size_t (*keep_within_range)(const Particles& p, std::size_t i, const std::uint32_t* candidates,
-                                   std::size_t count, double L, double skin, std::uint32_t* found);
+  // A neighbour build's distance test (kernels/neighbours.cpp): of
+  // particle i's candidates j, those with j != i and r_ij < sigma_ij +
+  // skin, in id order, into `found`; returns how many. `keys` and `found`
+  // have room for candidates.count.
+  std::size_t (*neighbours_in_range)(const Particles& p, std::size_t i, const Candidates& candidates, double L,
+                                     double skin, std::uint64_t* keys, std::uint32_t* found);
   // Near rows' distance test (kernels/near_masks.hpp): bit l of near[r],
   // whether lane l's entry in built row r of block b lies within near_skin.
   void (*near_masks)(const double* records, const NeighbourList& list, std::size_t b, std::size_t share_begin,

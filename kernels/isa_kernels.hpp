@@ -27,9 +27,9 @@ double integrate(Particles& p, const NeighbourList& list, const Decomposition& t
 // As KernelTable::near_masks (kernels/near_masks.hpp).
 void near_rows_of_block(const double* records, const NeighbourList& list, std::size_t b, std::size_t share_begin,
                         double L, double near_skin, std::uint8_t* near);
-// As KernelTable::keep_within_range (kernels/neighbour_range.cpp).
-std::size_t keep_within_range(const Particles& p, std::size_t i, const std::uint32_t* candidates, std::size_t count,
-                              double L, double skin, std::uint32_t* found);
+// As KernelTable::neighbours_in_range (kernels/neighbour_range.cpp).
+std::size_t neighbours_in_range(const Particles& p, std::size_t i, const Candidates& candidates, double L,
+                                double skin, std::uint64_t* keys, std::uint32_t* found);
 
 extern const KernelTable kKernels;  // kernels/kernel_table.cpp
 

@@ -3,6 +3,6 @@
 
 namespace jamdem::JAMDEM_ISA_NS {
 
-extern const KernelTable kKernels{compute_contact_forces, integrate, keep_within_range, near_rows_of_block};
+extern const KernelTable kKernels{compute_contact_forces, integrate, neighbours_in_range, near_rows_of_block};
 
 }  // namespace jamdem::JAMDEM_ISA_NS

@@ -6,6 +6,7 @@
 
 #include <omp.h>
 
+#include "kernels/candidates.hpp"
 #include "kernels/dispatch.hpp"
 
 namespace jamdem {
@@ -29,18 +30,20 @@ double NeighbourList::built_margin_left(double L, double moved) const {
   return margin(L, built_box, built_skin, sigma_min, sigma_max) - 2 * moved;
 }
 
+void sort_by_id(std::uint64_t* keys, std::size_t count, std::uint32_t* found) {
+  std::sort(keys, keys + count);
+  for (std::size_t k = 0; k < count; ++k) found[k] = static_cast<std::uint32_t>(keys[k]);
+}
+
 namespace {
 
 // The candidates of the particles of particle i's cell, in a fixed order:
 // every particle in the 27 cells around it (all particles when the grid is
 // too small), i included. Particles are sorted by cell, so each cell's are
 // one run of indices, and the particles of a cell share their candidates.
-void gather_candidates(const Particles& p, const CellGrid& grid, std::size_t i, std::vector<std::uint32_t>& out) {
-  out.clear();
-  const auto add_run = [&](std::uint32_t begin, std::uint32_t end) {
-    for (std::uint32_t j = begin; j < end; ++j) out.push_back(j);
-  };
-  if (grid.n < 3) return add_run(0, static_cast<std::uint32_t>(p.size()));
+void gather_candidates(const Particles& p, const CellGrid& grid, std::size_t i, Candidates& out) {
+  out.count = 0;
+  if (grid.n < 3) return out.add_run(p, 0, static_cast<std::uint32_t>(p.size()));
   const int g = grid.n;
   const int cx = grid.cell_of(p.sx[i]), cy = grid.cell_of(p.sy[i]), cz = grid.cell_of(p.sz[i]);
   for (int dz = -1; dz <= 1; ++dz)
@@ -48,7 +51,7 @@ void gather_candidates(const Particles& p, const CellGrid& grid, std::size_t i, 
       for (int dx = -1; dx <= 1; ++dx) {
         const int x = (cx + dx + g) % g, y = (cy + dy + g) % g, z = (cz + dz + g) % g;
         const std::uint32_t r = grid.morton_rank[(static_cast<std::size_t>(z) * g + y) * g + x];
-        add_run(grid.cell_start[r], grid.cell_start[r + 1]);
+        out.add_run(p, grid.cell_start[r], grid.cell_start[r + 1]);
       }
 }
 
@@ -86,21 +89,26 @@ void sort_and_share(Particles& p, double L, double skin, CellGrid& grid, Neighbo
 // candidate twice.)
 void list_in_rows(const Particles& p, double L, double skin, const CellGrid& grid, NeighbourList& list,
                   ThreadShare mine) {
-  thread_local std::vector<std::uint32_t> found, candidates;
-  found.clear();
-  const auto keep_within_range = active_isa().kernels->keep_within_range;  // the distance test, vectorised
+  thread_local std::vector<std::uint32_t> found;  // the share's lists, [0, used)
+  thread_local Candidates candidates;
+  thread_local std::vector<std::uint64_t> keys;  // one particle's, for the distance test
+  std::size_t used = 0;
+  const auto neighbours_in_range = active_isa().kernels->neighbours_in_range;  // the distance test, vectorised
   std::uint32_t candidates_of = NeighbourList::kNoParticle;  // the cell whose candidates those are
   for (std::size_t i = mine.begin; i < mine.end; ++i) {
-    const std::size_t start = found.size();
     const std::uint32_t cell = grid.rank_of(p.sx[i], p.sy[i], p.sz[i]);
-    if (cell != candidates_of) gather_candidates(p, grid, i, candidates), candidates_of = cell;
-    found.resize(start + candidates.size());
-    found.resize(start + keep_within_range(p, i, candidates.data(), candidates.size(), L, skin, found.data() + start));
+    if (cell != candidates_of) {
+      gather_candidates(p, grid, i, candidates), candidates_of = cell;
+      keys.resize(std::max(keys.size(), candidates.count));
+    }
+    // Room for every candidate, grown (and zero-filled) only now and then.
+    if (found.size() < used + candidates.count) found.resize(2 * (used + candidates.count));
     // Neighbours in id order: the force sum then runs over i's contacts in an
     // order fixed by the ids alone, whenever and with whatever skin the list
     // was built (pairs in the skin add exact zeros).
-    std::sort(found.begin() + start, found.end(), [&](std::uint32_t a, std::uint32_t b) { return p.id[a] < p.id[b]; });
-    list.offset[i + 1] = static_cast<std::uint32_t>(found.size() - start);
+    const std::size_t count = neighbours_in_range(p, i, candidates, L, skin, keys.data(), found.data() + used);
+    used += count;
+    list.offset[i + 1] = static_cast<std::uint32_t>(count);
   }
 #pragma omp barrier
 #pragma omp single
@@ -108,7 +116,8 @@ void list_in_rows(const Particles& p, double L, double skin, const CellGrid& gri
     std::partial_sum(list.offset.begin(), list.offset.end(), list.offset.begin());
     list.neighbour.resize(list.offset[p.size()]);
   }
-  std::copy(found.begin(), found.end(), list.neighbour.begin() + list.offset[mine.begin]);
+  std::copy(found.begin(), found.begin() + static_cast<std::ptrdiff_t>(used),
+            list.neighbour.begin() + list.offset[mine.begin]);
 #pragma omp barrier
 }
 

@@ -210,38 +210,48 @@ TEST(NeighbourList, RebuildRuleNeverMissesAContactWhileTheBoxShrinks) {
 }
 
 TEST(NeighbourList, EveryIsaPathListsExactlyThePairsWithinRange) {
-  // The build's distance test runs on the chosen ISA path
+  // The build's distance test and its sort by id run on the chosen ISA path
   // (kernels/neighbour_range.cpp); the brute force is the same formula over
   // all pairs, so each particle's list must be exactly its pairs within
-  // sigma_ij + skin, in id order, on every path this CPU runs.
+  // sigma_ij + skin, in id order, on every path this CPU runs. A thick
+  // skin lists everything; a very thick one makes lists longer than the
+  // rank sort takes (kRankSortMax, 64) and a grid too small for the cells.
   Packing pk;
-  const double L = pk.st.box_length(pk.engine.dt()), skin = 0.3;  // thick: more pairs near the range
+  const double L = pk.st.box_length(pk.engine.dt());
   const IsaPath& chosen = active_isa();
   int paths = 0;
   for (const IsaPath& path : isa_paths()) {
     if (!missing_instructions(path).empty()) continue;
     use_isa(path);
-    Particles p = pk.st.particles;
-    CellGrid grid;
-    NeighbourList list;
-    Decomposition threads;
-    rebuild_neighbours(p, L, skin, grid, list, threads, false);
-    ASSERT_GE(grid.n, 3) << "the test is for the cell search";
-    std::size_t listed = 0;
-    for (std::size_t i = 0; i < p.size(); ++i) {
-      std::vector<std::uint32_t> expected, got;
-      for (std::size_t j = 0; j < p.size(); ++j) {
-        const double dx = minimum_image(p.sx[i] - p.sx[j]), dy = minimum_image(p.sy[i] - p.sy[j]),
-                     dz = minimum_image(p.sz[i] - p.sz[j]);
-        const double range = 0.5 * (p.diameter[i] + p.diameter[j]) + skin;
-        if (j != i && L * L * (dx * dx + dy * dy + dz * dz) < range * range) expected.push_back(p.id[j]);
+    for (const double skin : {0.3, 2.0}) {
+      Particles p = pk.st.particles;
+      CellGrid grid;
+      NeighbourList list;
+      Decomposition threads;
+      rebuild_neighbours(p, L, skin, grid, list, threads, false);
+      if (skin < 1) {
+        ASSERT_GE(grid.n, 3) << "the test is for the cell search";
       }
-      std::sort(expected.begin(), expected.end());
-      for (std::uint32_t e = list.offset[i]; e < list.offset[i + 1]; ++e) got.push_back(p.id[list.neighbour[e]]);
-      ASSERT_EQ(got, expected) << path.name << ", particle " << p.id[i];
-      listed += got.size();
+      std::size_t listed = 0, longest = 0;
+      for (std::size_t i = 0; i < p.size(); ++i) {
+        std::vector<std::uint32_t> expected, got;
+        for (std::size_t j = 0; j < p.size(); ++j) {
+          const double dx = minimum_image(p.sx[i] - p.sx[j]), dy = minimum_image(p.sy[i] - p.sy[j]),
+                       dz = minimum_image(p.sz[i] - p.sz[j]);
+          const double range = 0.5 * (p.diameter[i] + p.diameter[j]) + skin;
+          if (j != i && L * L * (dx * dx + dy * dy + dz * dz) < range * range) expected.push_back(p.id[j]);
+        }
+        std::sort(expected.begin(), expected.end());
+        for (std::uint32_t e = list.offset[i]; e < list.offset[i + 1]; ++e) got.push_back(p.id[list.neighbour[e]]);
+        ASSERT_EQ(got, expected) << path.name << ", skin " << skin << ", particle " << p.id[i];
+        listed += got.size();
+        longest = std::max(longest, got.size());
+      }
+      EXPECT_GT(listed, 4 * p.size()) << "too few pairs in range for a test";
+      if (skin > 1) {
+        EXPECT_GT(longest, 64u) << "no list as long as the test is for";
+      }
     }
-    EXPECT_GT(listed, 4 * p.size()) << "too few pairs in range for a test";
     ++paths;
   }
   use_isa(chosen);
