@@ -26,11 +26,13 @@ struct Candidates {
     if (count > sx.size())  // grows only: no refill at every cell
       for (auto* a : {&sx, &sy, &sz, &diameter}) a->resize(count);
     key.resize(std::max(key.size(), count));
-    std::copy(p.sx.begin() + begin, p.sx.begin() + end, sx.begin() + at);
-    std::copy(p.sy.begin() + begin, p.sy.begin() + end, sy.begin() + at);
-    std::copy(p.sz.begin() + begin, p.sz.begin() + end, sz.begin() + at);
-    std::copy(p.diameter.begin() + begin, p.diameter.begin() + end, diameter.begin() + at);
-    for (std::uint32_t j = begin; j < end; ++j) key[at + j - begin] = std::uint64_t{p.id[j]} << 32 | j;
+    // One loop for all five: a run holds a cell's half dozen particles, and
+    // a std::copy per field made a memmove call of 50 bytes each (a third
+    // of the build at N = 27000).
+    for (std::uint32_t j = begin, k = static_cast<std::uint32_t>(at); j < end; ++j, ++k) {
+      sx[k] = p.sx[j], sy[k] = p.sy[j], sz[k] = p.sz[j], diameter[k] = p.diameter[j];
+      key[k] = std::uint64_t{p.id[j]} << 32 | j;
+    }
   }
 };
 
