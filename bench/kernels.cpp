@@ -115,7 +115,10 @@ void BM_CellsAndMortonOrder(benchmark::State& state) {
   for (auto _ : state) {
     const double L = s.st.box_length(s.engine.dt());
     grid.resize(CellGrid::cells_per_axis(L, 8.0 / 3 + 0.2));
-    s.st.particles.permute(morton_order(s.st.particles, grid));
+    grid.order = morton_order(s.st.particles, grid);  // as a build's first phase, on one thread
+    grid.reordered.resize(s.st.particles.size());
+    s.st.particles.reorder_into(grid.order, grid.reordered, 0, s.st.particles.size());
+    s.st.particles.swap(grid.reordered);
     fill_cell_starts(s.st.particles, grid);
   }
   per_particle(state, s.st.particles.size());

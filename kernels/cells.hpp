@@ -16,6 +16,10 @@ struct CellGrid {
   int n = 0;                              // cells per axis
   std::vector<std::uint32_t> morton_rank;  // linear cell index (x fastest) -> rank
   std::vector<std::uint32_t> cell_start;   // rank -> first particle (size n^3 + 1)
+  // The reorder's (kernels/neighbours.cpp): the particles' Morton order,
+  // and the arrays they are moved into, kept from build to build.
+  std::vector<std::uint32_t> order;
+  Particles reordered;
 
   // Cells per axis so that a cell is at least `range` wide in a box of side L.
   static int cells_per_axis(double L, double range);

@@ -59,8 +59,8 @@ void gather_candidates(const Particles& p, const CellGrid& grid, std::size_t i, 
 // ends with the team in step where the next phase reads what other threads
 // wrote). A thread works on its own share throughout.
 
-// Phase 1, by one thread: the list's contact distances, the cell grid, the
-// particles in Morton order, and the team's shares of them.
+// Phase 1: the list's contact distances, the cell grid, the particles in
+// Morton order, and the team's shares of them.
 void sort_and_share(Particles& p, double L, double skin, CellGrid& grid, NeighbourList& list, Decomposition& threads,
                     std::size_t team, bool half_lists, const std::vector<double>* busy) {
   // The caller's threads have all read the list's margin before the single
@@ -76,10 +76,22 @@ void sort_and_share(Particles& p, double L, double skin, CellGrid& grid, Neighbo
     list.skin = skin;
     list.pairs = half_lists;
     grid.resize(CellGrid::cells_per_axis(L, list.sigma_max + skin));
-    p.permute(morton_order(p, grid));
+    grid.order = morton_order(p, grid);
+    if (grid.reordered.size() != p.size()) grid.reordered.resize(p.size());
+    threads.share = split_shares(p.size(), team, NeighbourList::kWindow, threads, busy);
+  }
+  // Each thread moves its new share into place, so that the share's lines
+  // are in its own cache for the rest of the build. (On one thread for the
+  // team, the reorder took 0.36 ms per build at N = 27000 alone, 0.72 ms on
+  // two threads, where half the lines came from the other core.)
+  const ThreadShare mine = threads.this_thread();
+  p.reorder_into(grid.order, grid.reordered, mine.begin, mine.end);
+#pragma omp barrier
+#pragma omp single
+  {
+    p.swap(grid.reordered);
     fill_cell_starts(p, grid);
     list.offset.assign(p.size() + 1, 0);
-    threads.share = split_shares(p.size(), team, NeighbourList::kWindow, threads, busy);
   }
 }
 

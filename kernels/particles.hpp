@@ -13,8 +13,6 @@
 #include <cstddef>
 #include <cstdint>
 #include <new>
-#include <tuple>
-#include <type_traits>
 #include <vector>
 
 namespace jamdem {
@@ -86,6 +84,11 @@ struct Particles {
 
   // Reorder every array: new[i] = old[order[i]].
   void permute(const std::vector<std::uint32_t>& order);
+  // The same into entries [begin, end) of `to`, sized like this one, for a
+  // team that reorders in parallel, each thread its range, and then swaps.
+  void reorder_into(const std::vector<std::uint32_t>& order, Particles& to, std::size_t begin,
+                    std::size_t end) const;
+  void swap(Particles& other);
 
   // Index of each id: index_of[id[i]] = i.
   std::vector<std::uint32_t> index_of_id() const {
@@ -118,16 +121,23 @@ inline void Particles::resize(std::size_t n) {
 }
 
 inline void Particles::permute(const std::vector<std::uint32_t>& order) {
-  // One scratch array per element type, which each field of that type swaps
-  // with in turn: a fresh, zeroed one per field cost more than the copying.
-  std::tuple<AlignedVector<double>, AlignedVector<std::int32_t>, AlignedVector<std::uint32_t>> scratch;
+  Particles to;
+  to.resize(order.size());
+  reorder_into(order, to, 0, order.size());
+  swap(to);
+}
+
+inline void Particles::reorder_into(const std::vector<std::uint32_t>& order, Particles& to, std::size_t begin,
+                                    std::size_t end) const {
   for_each_particle_field([&](const char*, auto member) {
-    auto& a = this->*member;
-    auto& moved = std::get<std::remove_reference_t<decltype(a)>>(scratch);
-    moved.resize(order.size());
-    for (std::size_t i = 0; i < order.size(); ++i) moved[i] = a[order[i]];
-    a.swap(moved);
+    const auto& from = this->*member;
+    auto& into = to.*member;
+    for (std::size_t i = begin; i < end; ++i) into[i] = from[order[i]];
   });
+}
+
+inline void Particles::swap(Particles& other) {
+  for_each_particle_field([&](const char*, auto member) { (this->*member).swap(other.*member); });
 }
 
 // Minimum-image reduced separation: a in [-1/2, 1/2].

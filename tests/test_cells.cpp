@@ -28,6 +28,10 @@ TEST(Morton, RanksAreAPermutationOfCells) {
   std::vector<std::uint32_t> r = g.morton_rank;
   std::sort(r.begin(), r.end());
   for (std::uint32_t k = 0; k < r.size(); ++k) EXPECT_EQ(r[k], k);
+  // ranked in Morton key order
+  std::vector<std::uint32_t> key_of_rank(r.size());
+  for (std::uint32_t c = 0; c < r.size(); ++c) key_of_rank[g.morton_rank[c]] = morton_key(c % 5, c / 5 % 5, c / 25);
+  for (std::size_t k = 1; k < key_of_rank.size(); ++k) EXPECT_LT(key_of_rank[k - 1], key_of_rank[k]) << k;
 }
 
 TEST(CellGrid, EveryCoordinateHasACellInTheGrid) {
