@@ -15,10 +15,12 @@
 // "Why the ratio fell ..., and the skin"). The minimum is at s* = sqrt(B / k * u), u = s / life the skin
 // used up per step. A build costs B = 130-170 entries there, so B / k is
 // 10-13 <d>, but the fastest skins measured on the fresh states (0.3-0.4 <d>
-// at N = 27000, 0.2-0.3 at 3375, on one and two threads) lie where B / k =
+// at N = 27000, 0.2-0.3 at 3375, on one and two threads) lay where B / k =
 // 40 <d> puts s*: the lives grow a little faster than s, and on two threads
-// a build costs more. The optimum is flat, within a few per cent over a
-// factor 1.5 in s.
+// a build costs more. With near rows (below) the force pass no longer runs
+// over the build's skin, and 60 <d> measured 1-3% faster than 40 at both
+// sizes and thread counts (bench/README.md, step 24). The optimum is flat,
+// within a few per cent over a factor 1.5 in s.
 //
 // The profile's skin is the floor: where lists last, the rate's default
 // measured fastest (src/profile.cpp, default_skin), and the rule thickens
@@ -73,7 +75,7 @@ class SkinRule {
   static constexpr std::int64_t kAge = 200;
 
  private:
-  static constexpr double kCostRatio = 40;    // B / k, in <d>, as measured fastest
+  static constexpr double kCostRatio = 60;    // B / k, in <d>, as measured fastest
   static constexpr double kNearCostRatio = 2;  // F / k, in <d>, as measured fastest
   static constexpr double kCeiling = 0.5;     // in <d>: thicker never measured faster
   double floor_, ceiling_, scale_, near_scale_;

@@ -19,12 +19,12 @@ TEST(SkinRule, TheProfilesSkinWhereListsLast) {
 }
 
 TEST(SkinRule, TheCheapestSkinWhereListsAreUsedUpFastWithinHalfADiameter) {
-  // A skin of 0.1 <d> used up in 24 steps (N = 27000 fresh from its
-  // preparation): s* = sqrt(40 <d> 0.1 <d> / 24) = 0.41 <d>.
+  // A skin of 0.1 <d> used up in 48 steps (N = 27000 fresh from its
+  // preparation uses it up in 24): s* = sqrt(60 <d> 0.1 <d> / 48) = 0.35 <d>.
   const SkinRule rule(0.1, 1.0);
-  EXPECT_NEAR(rule.skin_for(0.1 / 24), std::sqrt(40 * 0.1 / 24), 1e-15);
+  EXPECT_NEAR(rule.skin_for(0.1 / 48), std::sqrt(60 * 0.1 / 48), 1e-15);
   // In lengths: the same in a profile whose <d> is 2.
-  EXPECT_NEAR(SkinRule(0.2, 2.0).skin_for(0.2 / 24), 2 * std::sqrt(40 * 0.1 / 24), 1e-15);
+  EXPECT_NEAR(SkinRule(0.2, 2.0).skin_for(0.2 / 48), 2 * std::sqrt(60 * 0.1 / 48), 1e-15);
   EXPECT_EQ(rule.skin_for(0.1), 0.5);  // a skin used up a step: half a diameter at most
 }
 
@@ -35,15 +35,15 @@ TEST(SkinRule, ThinsAThickListWhenTheSavedEntriesPayForTheBuild) {
   EXPECT_TRUE(rule.worth_thinning(0.3, 0.25, 1e-6));
   EXPECT_TRUE(rule.worth_thinning(0.3, 0.25, 0));  // not used at all: last forever
   // Used up nearly at the rate it was built for: no gain worth a build.
-  EXPECT_FALSE(rule.worth_thinning(0.3, 0.25, 0.3 * 0.3 / 40 * 0.9));
-  // Thicker than s* by 0.02 <d>, but with 100 steps left: 2 <d> steps, not 40.
+  EXPECT_FALSE(rule.worth_thinning(0.3, 0.25, 0.3 * 0.3 / 60 * 0.9));
+  // Thicker than s* by 0.02 <d>, but with 100 steps left: 2 <d> steps, not 60.
   EXPECT_FALSE(rule.worth_thinning(0.07, 1e-4, 1e-6));
   EXPECT_FALSE(rule.worth_thinning(0.05, 0.04, 0));  // at the floor already
 }
 
 TEST(SkinRule, NearRowsAreThinnerThanTheBuildWhereListsAreUsedUpFast) {
   const SkinRule rule(0.1, 1.0);
-  // A skin of 0.1 <d> used up in 24 steps: the build's s* is 0.41 <d>, near
+  // A skin of 0.1 <d> used up in 24 steps: the build's s* is 0.5 <d>, near
   // rows' sqrt(2 <d> 0.1 <d> / 24) = 0.09 <d>, raised to the floor.
   EXPECT_EQ(rule.near_skin_for(0.1 / 24), 0.1);
   EXPECT_NEAR(rule.near_skin_for(0.1), std::sqrt(2 * 0.1), 1e-15);
