@@ -30,8 +30,8 @@ struct KernelTable {
                       double, Velocities*, double);
   // A neighbour build's distance test (kernels/neighbours.cpp): of
   // particle i's candidates j, those with j != i and r_ij < sigma_ij +
-  // skin, in id order, into `found`; returns how many. `keys` and `found`
-  // have room for candidates.count.
+  // skin, in id order, into `found`; returns how many. `found` has room
+  // for candidates.count, `keys` for NeighbourList::kLanes more.
   std::size_t (*neighbours_in_range)(const Particles& p, std::size_t i, const Candidates& candidates, double L,
                                      double skin, std::uint64_t* keys, std::uint32_t* found);
   // Near rows' distance test (kernels/near_masks.hpp): bit l of near[r],

@@ -7,6 +7,11 @@
 // decisions alike; the forces would not change with them anyway (a pair in
 // the skin adds an exact zero).
 #include <algorithm>
+#include <array>
+
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
 
 #include "kernels/isa_kernels.hpp"
 
@@ -16,7 +21,97 @@ namespace {
 
 constexpr std::size_t kRankSortMax = 64;  // longer lists: sort_by_id
 
-// The candidates' keys within range of particle i, in the candidates' order.
+// The candidates' keys within range of particle i, in the candidates'
+// order; `found` has room for kLanes more than the candidates.
+#if defined(__AVX512F__)
+#pragma GCC diagnostic push  // as in block_forces_avx512.hpp: GCC 12 warns inside its own avx512fintrin.h
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+// Explicit AVX-512: the compaction compresses each 8 keys in a register
+// (vpcompressq) and stores all 8, where GCC's loop below compacts one
+// candidate at a time. The arithmetic is the loop's, operation for
+// operation (no FMA: -ffp-contract=off), so every path keeps the same pairs.
+std::size_t keep_within_range(const Particles& p, std::size_t i, const Candidates& candidates, double L, double skin,
+                              std::uint64_t* found) {
+  const __m512d xi = _mm512_set1_pd(p.sx[i]), yi = _mm512_set1_pd(p.sy[i]), zi = _mm512_set1_pd(p.sz[i]);
+  const __m512d di = _mm512_set1_pd(p.diameter[i]), half = _mm512_set1_pd(0.5), reach = _mm512_set1_pd(skin);
+  const __m512d LL = _mm512_set1_pd(L * L);
+  const __m512i self = _mm512_set1_epi64(static_cast<long long>(i)), index = _mm512_set1_epi64(0xffffffff);
+  const auto image = [](__m512d a) {  // minimum_image: a - rint(a)
+    return _mm512_sub_pd(a, _mm512_roundscale_pd(a, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC));
+  };
+  std::size_t kept = 0;
+  for (std::size_t k = 0; k < candidates.count; k += 8) {
+    const __mmask8 valid = candidates.count - k >= 8 ? 0xff : static_cast<__mmask8>((1u << (candidates.count - k)) - 1);
+    const __m512d dx = image(_mm512_sub_pd(xi, _mm512_maskz_loadu_pd(valid, candidates.sx.data() + k)));
+    const __m512d dy = image(_mm512_sub_pd(yi, _mm512_maskz_loadu_pd(valid, candidates.sy.data() + k)));
+    const __m512d dz = image(_mm512_sub_pd(zi, _mm512_maskz_loadu_pd(valid, candidates.sz.data() + k)));
+    const __m512d r2 = _mm512_mul_pd(
+        LL, _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)), _mm512_mul_pd(dz, dz)));
+    const __m512d range = _mm512_add_pd(
+        _mm512_mul_pd(half, _mm512_add_pd(di, _mm512_maskz_loadu_pd(valid, candidates.diameter.data() + k))), reach);
+    const __m512i keys = _mm512_maskz_loadu_epi64(valid, candidates.key.data() + k);
+    const __mmask8 near = _mm512_mask_cmp_pd_mask(valid, r2, _mm512_mul_pd(range, range), _CMP_LT_OQ) &
+                          _mm512_cmpneq_epi64_mask(_mm512_and_si512(keys, index), self);
+    _mm512_storeu_si512(found + kept, _mm512_maskz_compress_epi64(near, keys));
+    kept += static_cast<std::size_t>(__builtin_popcount(near));
+  }
+  return kept;
+}
+#pragma GCC diagnostic pop
+#elif defined(__AVX2__)
+// Explicit AVX2, as the AVX-512 code above, 4 candidates at a time: AVX2
+// has no compress, so a table of the 16 masks' permutations packs the keys
+// kept to the front of the register.
+std::size_t keep_within_range(const Particles& p, std::size_t i, const Candidates& candidates, double L, double skin,
+                              std::uint64_t* found) {
+  static constexpr auto kPack = [] {  // kPack[m]: the 32-bit halves of the keys of mask m, packed to the front
+    std::array<std::array<std::int32_t, 8>, 16> pack{};
+    for (int m = 0; m < 16; ++m) {
+      int at = 0;
+      for (int l = 0; l < 4; ++l)
+        if (m >> l & 1) pack[m][at++] = 2 * l, pack[m][at++] = 2 * l + 1;
+    }
+    return pack;
+  }();
+  const __m256d xi = _mm256_set1_pd(p.sx[i]), yi = _mm256_set1_pd(p.sy[i]), zi = _mm256_set1_pd(p.sz[i]);
+  const __m256d di = _mm256_set1_pd(p.diameter[i]), half = _mm256_set1_pd(0.5), reach = _mm256_set1_pd(skin);
+  const __m256d LL = _mm256_set1_pd(L * L);
+  const __m256i self = _mm256_set1_epi64x(static_cast<long long>(i)), index = _mm256_set1_epi64x(0xffffffff);
+  const auto image = [](__m256d a) {  // minimum_image: a - rint(a)
+    return _mm256_sub_pd(a, _mm256_round_pd(a, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC));
+  };
+  std::size_t kept = 0;
+  const std::size_t whole = candidates.count / 4 * 4;
+  for (std::size_t k = 0; k < whole; k += 4) {
+    const __m256d dx = image(_mm256_sub_pd(xi, _mm256_load_pd(candidates.sx.data() + k)));
+    const __m256d dy = image(_mm256_sub_pd(yi, _mm256_load_pd(candidates.sy.data() + k)));
+    const __m256d dz = image(_mm256_sub_pd(zi, _mm256_load_pd(candidates.sz.data() + k)));
+    const __m256d r2 = _mm256_mul_pd(
+        LL, _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz)));
+    const __m256d range =
+        _mm256_add_pd(_mm256_mul_pd(half, _mm256_add_pd(di, _mm256_load_pd(candidates.diameter.data() + k))), reach);
+    const __m256i keys = _mm256_load_si256(reinterpret_cast<const __m256i*>(candidates.key.data() + k));
+    const __m256i other = _mm256_xor_si256(_mm256_cmpeq_epi64(_mm256_and_si256(keys, index), self),
+                                           _mm256_set1_epi64x(-1));
+    const int near = _mm256_movemask_pd(
+        _mm256_and_pd(_mm256_cmp_pd(r2, _mm256_mul_pd(range, range), _CMP_LT_OQ), _mm256_castsi256_pd(other)));
+    const __m256i order = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(kPack[near].data()));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(found + kept), _mm256_permutevar8x32_epi32(keys, order));
+    kept += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(near)));
+  }
+  for (std::size_t k = whole; k < candidates.count; ++k) {  // the last few, as the baseline loop below
+    const double dx = minimum_image(p.sx[i] - candidates.sx[k]);
+    const double dy = minimum_image(p.sy[i] - candidates.sy[k]);
+    const double dz = minimum_image(p.sz[i] - candidates.sz[k]);
+    const double range = 0.5 * (p.diameter[i] + candidates.diameter[k]) + skin;
+    found[kept] = candidates.key[k];
+    kept += (L * L * (dx * dx + dy * dy + dz * dz) < range * range) &
+            (static_cast<std::uint32_t>(candidates.key[k]) != static_cast<std::uint32_t>(i));
+  }
+  return kept;
+}
+#else
 std::size_t keep_within_range(const Particles& p, std::size_t i, const Candidates& candidates, double L, double skin,
                               std::uint64_t* found) {
   constexpr std::size_t kChunk = 128;  // candidates a pass: the mask of a chunk lives on the stack
@@ -49,6 +144,8 @@ std::size_t keep_within_range(const Particles& p, std::size_t i, const Candidate
   }
   return kept;
 }
+
+#endif
 
 }  // namespace
 

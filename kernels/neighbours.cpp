@@ -111,7 +111,7 @@ void list_in_rows(const Particles& p, double L, double skin, const CellGrid& gri
     const std::uint32_t cell = grid.rank_of(p.sx[i], p.sy[i], p.sz[i]);
     if (cell != candidates_of) {
       gather_candidates(p, grid, i, candidates), candidates_of = cell;
-      keys.resize(std::max(keys.size(), candidates.count));
+      keys.resize(std::max(keys.size(), candidates.count + NeighbourList::kLanes));
     }
     // Room for every candidate, grown (and zero-filled) only now and then.
     if (found.size() < used + candidates.count) found.resize(2 * (used + candidates.count));
