@@ -38,7 +38,7 @@ std::size_t keep_within_range(const Particles& p, std::size_t i, const Candidate
   const __m512d LL = _mm512_set1_pd(L * L);
   const __m512i self = _mm512_set1_epi64(static_cast<long long>(i)), index = _mm512_set1_epi64(0xffffffff);
   const auto image = [](__m512d a) {  // minimum_image: a - rint(a)
-    return _mm512_sub_pd(a, _mm512_roundscale_pd(a, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC));
+    return _mm512_sub_pd(a, _mm512_roundscale_pd(a, _MM_FROUND_CUR_DIRECTION));
   };
   std::size_t kept = 0;
   for (std::size_t k = 0; k < candidates.count; k += 8) {
@@ -79,7 +79,7 @@ std::size_t keep_within_range(const Particles& p, std::size_t i, const Candidate
   const __m256d LL = _mm256_set1_pd(L * L);
   const __m256i self = _mm256_set1_epi64x(static_cast<long long>(i)), index = _mm256_set1_epi64x(0xffffffff);
   const auto image = [](__m256d a) {  // minimum_image: a - rint(a)
-    return _mm256_sub_pd(a, _mm256_round_pd(a, _MM_FROUND_TO_NEAREST_INT | _MM_FROUND_NO_EXC));
+    return _mm256_sub_pd(a, _mm256_round_pd(a, _MM_FROUND_CUR_DIRECTION));
   };
   std::size_t kept = 0;
   const std::size_t whole = candidates.count / 4 * 4;
