@@ -133,8 +133,11 @@ void Engine::run(std::int64_t count, bool measure_last) {
       const bool renew = list_.builds > 0 && (left <= 0 || (age >= SkinRule::kAge &&
                                                            (near ? skin_rule_.worth_filtering(list_.skin, left, use)
                                                                  : skin_rule_.worth_thinning(list_.skin, left, use))));
-      // Whether the build still holds every pair within near_skin.
-      const bool can_filter = renew && near &&
+      // Whether the build still holds every pair within near_skin. Only a
+      // list of this team's can be measured: one built by another (the
+      // thread count changed between blocks) is built again below, and its
+      // shares may name threads this team lacks.
+      const bool can_filter = renew && near && threads_.team == team &&
                               near_skin <= list_.built_margin_left(
                                                L, L * moved_since_build(state_.particles, list_, threads_));
       // A box shrunk below twice a thick list's range: built again, thinner.

@@ -7,6 +7,8 @@
 #include <bit>
 #include <string>
 
+#include <omp.h>
+
 #include "kernels/contact_forces.hpp"
 #include "kernels/dispatch.hpp"
 #include "src/prepare.hpp"
@@ -21,6 +23,44 @@ double gap(const Particles& p, std::size_t i, std::size_t j, double L) {
   const double x = L * minimum_image(p.sx[i] - p.sx[j]), y = L * minimum_image(p.sy[i] - p.sy[j]),
                z = L * minimum_image(p.sz[i] - p.sz[j]);
   return std::sqrt(x * x + y * y + z * z) - 0.5 * (p.diameter[i] + p.diameter[j]);
+}
+
+TEST(NearRows, ATeamThatChangesSizeBetweenBlocksGivesTheSameBits) {
+  // The thread tuner may change the team between blocks of steps, and a
+  // block's first step may find the rows used up: the engine must then
+  // build again for the new team, not measure the displacements over the
+  // old team's shares (moved_since_build), which may name threads the new
+  // team lacks. Blocks of 1-3 steps, the team of 1, 2 or 3 threads
+  // changed every 40th block, under fast compression (near rows filtered
+  // every few steps), against one thread throughout.
+  const Profile profile = reduced_profile({"scene.particles=400", "scene.seed=7", "numerics.skin=0.02"});
+  State start = prepare(profile);
+  {
+    Engine warm{profile, start};
+    compress_to(warm, start, 0.60, -0.02);
+  }
+  start.strain_rate = -0.005;
+  const auto run = [&](bool vary) {
+    State st = start;
+    Engine engine{profile, st};
+    st.phase_start_box = st.box_length(engine.dt());
+    st.phase_start_step = st.step;
+    const int before = omp_get_max_threads();
+    for (int block = 0; block < 600; ++block) {
+      omp_set_num_threads(vary ? 1 + (block / 40 % 3) : 1);
+      engine.run(1 + block % 3, false);
+    }
+    omp_set_num_threads(before);
+    EXPECT_GT(engine.neighbours().near_filters, 10) << "no near rows in use";
+    return st.particles;
+  };
+  const Particles one = run(false), varied = run(true);
+  const std::vector<std::uint32_t> index = varied.index_of_id();
+  for (std::size_t i = 0; i < one.size(); ++i) {
+    const std::size_t j = index[one.id[i]];
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(one.sx[i]), std::bit_cast<std::uint64_t>(varied.sx[j])) << one.id[i];
+    ASSERT_EQ(std::bit_cast<std::uint64_t>(one.dsz[i]), std::bit_cast<std::uint64_t>(varied.dsz[j])) << one.id[i];
+  }
 }
 
 TEST(NearRows, KeepEveryPairWithinTheirSkinInListOrderAndTheBuiltRowsBits) {
