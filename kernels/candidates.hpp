@@ -4,7 +4,6 @@
 // copied once into arrays that the test reads in order for each particle of
 // the cell. (Reading them through an index array cost a gather per
 // candidate and particle: half of a build at N = 27000, bench/README.md.)
-#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -23,9 +22,10 @@ struct Candidates {
   void add_run(const Particles& p, std::uint32_t begin, std::uint32_t end) {
     const std::size_t at = count;
     count += end - begin;
-    if (count > sx.size())  // grows only: no refill at every cell
+    if (count > key.size()) {  // grows only: no refill at every cell
       for (auto* a : {&sx, &sy, &sz, &diameter}) a->resize(count);
-    key.resize(std::max(key.size(), count));
+      key.resize(count);
+    }
     // One loop for all five: a run holds a cell's half dozen particles, and
     // a std::copy per field made a memmove call of 50 bytes each (a third
     // of the build at N = 27000).

@@ -8,6 +8,7 @@
 // the skin adds an exact zero).
 #include <algorithm>
 #include <array>
+#include <type_traits>
 
 #if defined(__AVX2__)
 #include <immintrin.h>
@@ -82,33 +83,34 @@ std::size_t keep_within_range(const Particles& p, std::size_t i, const Candidate
     return _mm256_sub_pd(a, _mm256_round_pd(a, _MM_FROUND_CUR_DIRECTION));
   };
   std::size_t kept = 0;
-  const std::size_t whole = candidates.count / 4 * 4;
-  for (std::size_t k = 0; k < whole; k += 4) {
-    const __m256d dx = image(_mm256_sub_pd(xi, _mm256_load_pd(candidates.sx.data() + k)));
-    const __m256d dy = image(_mm256_sub_pd(yi, _mm256_load_pd(candidates.sy.data() + k)));
-    const __m256d dz = image(_mm256_sub_pd(zi, _mm256_load_pd(candidates.sz.data() + k)));
+  // 4 candidates from k; the last few masked (a masked load reads nothing
+  // past the end; masking every chunk made builds at N = 3375 6% slower).
+  const auto test = [&](std::size_t k, auto masked) {
+    const __m256i valid = masked ? _mm256_cmpgt_epi64(_mm256_set1_epi64x(static_cast<long long>(candidates.count - k)),
+                                                      _mm256_setr_epi64x(0, 1, 2, 3))
+                                 : _mm256_set1_epi64x(-1);
+    const auto load = [&](const AlignedVector<double>& a) {
+      return masked ? _mm256_maskload_pd(a.data() + k, valid) : _mm256_load_pd(a.data() + k);
+    };
+    const long long* key = reinterpret_cast<const long long*>(candidates.key.data() + k);
+    const __m256d dx = image(_mm256_sub_pd(xi, load(candidates.sx)));
+    const __m256d dy = image(_mm256_sub_pd(yi, load(candidates.sy)));
+    const __m256d dz = image(_mm256_sub_pd(zi, load(candidates.sz)));
     const __m256d r2 = _mm256_mul_pd(
         LL, _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz)));
-    const __m256d range =
-        _mm256_add_pd(_mm256_mul_pd(half, _mm256_add_pd(di, _mm256_load_pd(candidates.diameter.data() + k))), reach);
-    const __m256i keys = _mm256_load_si256(reinterpret_cast<const __m256i*>(candidates.key.data() + k));
-    const __m256i other = _mm256_xor_si256(_mm256_cmpeq_epi64(_mm256_and_si256(keys, index), self),
-                                           _mm256_set1_epi64x(-1));
+    const __m256d range = _mm256_add_pd(_mm256_mul_pd(half, _mm256_add_pd(di, load(candidates.diameter))), reach);
+    const __m256i keys = masked ? _mm256_maskload_epi64(key, valid)
+                                : _mm256_load_si256(reinterpret_cast<const __m256i*>(key));
+    const __m256i other = _mm256_andnot_si256(_mm256_cmpeq_epi64(_mm256_and_si256(keys, index), self), valid);
     const int near = _mm256_movemask_pd(
         _mm256_and_pd(_mm256_cmp_pd(r2, _mm256_mul_pd(range, range), _CMP_LT_OQ), _mm256_castsi256_pd(other)));
     const __m256i order = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(kPack[near].data()));
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(found + kept), _mm256_permutevar8x32_epi32(keys, order));
     kept += static_cast<std::size_t>(__builtin_popcount(static_cast<unsigned>(near)));
-  }
-  for (std::size_t k = whole; k < candidates.count; ++k) {  // the last few, as the baseline loop below
-    const double dx = minimum_image(p.sx[i] - candidates.sx[k]);
-    const double dy = minimum_image(p.sy[i] - candidates.sy[k]);
-    const double dz = minimum_image(p.sz[i] - candidates.sz[k]);
-    const double range = 0.5 * (p.diameter[i] + candidates.diameter[k]) + skin;
-    found[kept] = candidates.key[k];
-    kept += (L * L * (dx * dx + dy * dy + dz * dz) < range * range) &
-            (static_cast<std::uint32_t>(candidates.key[k]) != static_cast<std::uint32_t>(i));
-  }
+  };
+  const std::size_t whole = candidates.count / 4 * 4;
+  for (std::size_t k = 0; k < whole; k += 4) test(k, std::false_type{});
+  if (whole < candidates.count) test(whole, std::true_type{});
   return kept;
 }
 #else

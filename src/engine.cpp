@@ -133,19 +133,18 @@ void Engine::run(std::int64_t count, bool measure_last) {
       const bool renew = list_.builds > 0 && (left <= 0 || (age >= SkinRule::kAge &&
                                                            (near ? skin_rule_.worth_filtering(list_.skin, left, use)
                                                                  : skin_rule_.worth_thinning(list_.skin, left, use))));
-      // Whether the build still holds every pair within near_skin. Only a
-      // list of this team's can be measured: one built by another (the
-      // thread count changed between blocks) is built again below, and its
-      // shares may name threads this team lacks.
-      const bool can_filter = renew && near && threads_.team == team &&
+      // A list built by another team (the thread count changed between
+      // blocks) has the other team's shares and ghosts: it is built again
+      // (no bit depends on when lists are built), and nothing is measured
+      // over its shares, which may name threads this team lacks.
+      const bool ours = list_.builds > 0 && threads_.team == team;
+      // Whether the build still holds every pair within near_skin.
+      const bool can_filter = renew && near && ours &&
                               near_skin <= list_.built_margin_left(
                                                L, L * moved_since_build(state_.particles, list_, threads_));
       // A box shrunk below twice a thick list's range: built again, thinner.
       const bool outgrown = list_.builds > 0 && L < 2 * (largest_diameter_ + list_.built_skin);
-      // A list built by another team (the thread count changed) has the
-      // other team's shares and ghosts: build it again (no bit depends on
-      // when lists are built).
-      if (list_.builds == 0 || threads_.team != team || republish_ || outgrown || (renew && !can_filter)) {
+      if (!ours || republish_ || outgrown || (renew && !can_filter)) {
         // Else the last build's skin (the floor for the first list: 0 raised to it).
         // The cell search needs the box to exceed twice the range; with the
         // profile's skin it does (checked above). A thicker skin keeps a

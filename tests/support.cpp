@@ -44,11 +44,15 @@ State hand_built(const std::vector<double>& diameters, const std::vector<double>
   return st;
 }
 
-void compress_to(Engine& engine, State& st, double phi, double rate) {
-  const double solid = solid_volume(st.particles);
-  st.phase_start_box = st.box_length(engine.dt());
+void strain_from_now(State& st, double dt, double rate) {
+  st.phase_start_box = st.box_length(dt);
   st.phase_start_step = st.step;
   st.strain_rate = rate;
+}
+
+void compress_to(Engine& engine, State& st, double phi, double rate) {
+  const double solid = solid_volume(st.particles);
+  strain_from_now(st, engine.dt(), rate);
   while (solid / std::pow(st.box_length(engine.dt()), 3) < phi) engine.advance(false);
 }
 

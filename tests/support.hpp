@@ -21,6 +21,10 @@ Profile reduced_profile(const std::vector<std::string>& overrides = {});
 State hand_built(const std::vector<double>& diameters, const std::vector<double>& positions, double L,
                  double density);
 
+// From now on, strain `st` at volumetric rate `rate`: a phase that starts
+// at the box side of this step (at time step dt).
+void strain_from_now(State& st, double dt, double rate);
+
 // Compress `st` at volumetric rate `rate` until phi reaches `phi`.
 void compress_to(Engine& engine, State& st, double phi, double rate);
 

@@ -72,9 +72,7 @@ std::vector<double> energy_trace(double dt_over_tc, double duration_in_tc) {
   const double ratio = profile.dt() / compress.dt();
   for (auto* a : {&st.particles.dsx, &st.particles.dsy, &st.particles.dsz})
     for (double& v : *a) v *= ratio;
-  st.phase_start_box = st.box_length(compress.dt());
-  st.phase_start_step = st.step;
-  st.strain_rate = 0;
+  strain_from_now(st, compress.dt(), 0);
   Engine engine(profile, st);
   SeriesMemory memory;
   std::vector<double> energy;

@@ -26,9 +26,7 @@ struct Packing {
   Engine engine{profile, st};
   Packing() {
     compress_to(engine, st, 0.62, -0.02);
-    st.strain_rate = -0.01;  // keep compressing through the checks
-    st.phase_start_box = st.box_length(engine.dt());
-    st.phase_start_step = st.step;
+    strain_from_now(st, engine.dt(), -0.01);  // keep compressing through the checks
   }
 };
 
@@ -196,9 +194,7 @@ TEST(PairLaw, TinyOverlapsAndTheirForcesAreAccurateToTheRoundingOfSigma) {
 
 TEST(NeighbourList, RebuildRuleNeverMissesAContactWhileTheBoxShrinks) {
   Packing pk;
-  pk.st.strain_rate = -0.005;  // phi 0.62 -> 0.71 in 1500 steps: the shrinking box eats the skin
-  pk.st.phase_start_box = pk.st.box_length(pk.engine.dt());
-  pk.st.phase_start_step = pk.st.step;
+  strain_from_now(pk.st, pk.engine.dt(), -0.005);  // phi 0.62 -> 0.71 in 1500 steps: the shrinking box eats the skin
   for (int k = 0; k < 1500; ++k) {
     const double L = pk.st.box_length(pk.engine.dt());
     const Reference ref = brute_force_forces(pk.st, pk.engine.law(), L, pk.engine.dt());

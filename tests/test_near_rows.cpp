@@ -39,12 +39,10 @@ TEST(NearRows, ATeamThatChangesSizeBetweenBlocksGivesTheSameBits) {
     Engine warm{profile, start};
     compress_to(warm, start, 0.60, -0.02);
   }
-  start.strain_rate = -0.005;
   const auto run = [&](bool vary) {
     State st = start;
     Engine engine{profile, st};
-    st.phase_start_box = st.box_length(engine.dt());
-    st.phase_start_step = st.step;
+    strain_from_now(st, engine.dt(), -0.02);
     const int before = omp_get_max_threads();
     for (int block = 0; block < 600; ++block) {
       omp_set_num_threads(vary ? 1 + (block / 40 % 3) : 1);

@@ -147,9 +147,7 @@ State jammed_packing(const Profile& p) {
   State st = prepare(p);
   Engine engine(p, st);
   compress_to(engine, st, 0.70, 10 * p.protocol.prepare_rate);
-  st.strain_rate = 0;
-  st.phase_start_box = st.box_length(engine.dt());
-  st.phase_start_step = st.step;
+  strain_from_now(st, engine.dt(), 0);
   return st;
 }
 

@@ -65,9 +65,7 @@ TEST(SkinRule, TheEngineThickensTheSkinUnderFastCompressionAndListsStayExact) {
   State st = prepare(profile);
   Engine engine{profile, st};
   compress_to(engine, st, 0.60, -0.02);
-  st.strain_rate = -0.005;
-  st.phase_start_box = st.box_length(engine.dt());
-  st.phase_start_step = st.step;
+  strain_from_now(st, engine.dt(), -0.005);
   double thickest = 0;
   for (int k = 0; k < 600; ++k) {
     const double L = st.box_length(engine.dt());
@@ -90,9 +88,7 @@ TEST(SkinRule, TheEngineThickensTheSkinUnderFastCompressionAndListsStayExact) {
   EXPECT_GT(engine.neighbours().near_filters, 10) << "the force pass never ran over near rows";
   // Then held at constant volume with the background damping on: once the
   // packing has cooled, the thick list is built again at the profile's skin.
-  st.strain_rate = 0;
-  st.phase_start_box = st.box_length(engine.dt());
-  st.phase_start_step = st.step;
+  strain_from_now(st, engine.dt(), 0);
   Engine cooling{reduced_profile({"scene.particles=400", "scene.seed=7", "numerics.skin=0.02",
                                   "contact.background_viscosity=0.5"}),
                  st};
