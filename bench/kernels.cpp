@@ -155,8 +155,11 @@ void contact_forces(benchmark::State& state, ForcePass pass) {
   Listed l(s, threads);
   for (auto _ : state) {
 #pragma omp parallel num_threads(threads)
-    compute_contact_forces(l.packed, s.st.particles, l.list, l.shares, 0, s.engine.law(), L, s.engine.dt(), nullptr,
-                           pass);
+    {
+      l.packed.refresh_ghosts(l.shares, 0);  // as at an engine's step: the share's records the integration's
+      compute_contact_forces(l.packed, s.st.particles, l.list, l.shares, s.engine.law(), L, s.engine.dt(),
+                             nullptr, pass);
+    }
   }
   per_particle(state, s.st.particles.size());
 }

@@ -8,6 +8,7 @@
 
 #include "kernels/block_forces.hpp"
 #include "kernels/lane_law.hpp"
+#include "kernels/records_simd.hpp"
 #include "kernels/sum_pair_forces_256.hpp"
 
 namespace jamdem::JAMDEM_ISA_NS {
@@ -27,27 +28,6 @@ constexpr std::uint32_t kLanes = NeighbourList::kLanes;
 // the next row. Here R rows go at once, statement by statement, so their
 // chains interleave (kernels/lane_law.hpp, which also keeps the forces the
 // portable kernel's bits: tests/test_forces.cpp).
-
-// Records r[0..7] (8 doubles each) in, their fields out: r[f] lane l = field f of record l.
-inline void transpose8(__m512d r[8]) {
-  __m512d t[8], u[8];
-  for (int i = 0; i < 4; ++i) {
-    t[2 * i] = _mm512_unpacklo_pd(r[2 * i], r[2 * i + 1]);      // a0 b0 a2 b2 a4 b4 a6 b6
-    t[2 * i + 1] = _mm512_unpackhi_pd(r[2 * i], r[2 * i + 1]);  // a1 b1 a3 b3 ...
-  }
-  const __m512i lo = _mm512_set_epi64(13, 12, 5, 4, 9, 8, 1, 0), hi = _mm512_set_epi64(15, 14, 7, 6, 11, 10, 3, 2);
-  for (int i = 0; i < 2; ++i) {
-    u[4 * i + 0] = _mm512_permutex2var_pd(t[4 * i + 0], lo, t[4 * i + 2]);  // a0 b0 c0 d0 a4 b4 c4 d4
-    u[4 * i + 1] = _mm512_permutex2var_pd(t[4 * i + 1], lo, t[4 * i + 3]);
-    u[4 * i + 2] = _mm512_permutex2var_pd(t[4 * i + 0], hi, t[4 * i + 2]);
-    u[4 * i + 3] = _mm512_permutex2var_pd(t[4 * i + 1], hi, t[4 * i + 3]);
-  }
-  const __m512i lo4 = _mm512_set_epi64(11, 10, 9, 8, 3, 2, 1, 0), hi4 = _mm512_set_epi64(15, 14, 13, 12, 7, 6, 5, 4);
-  for (int f = 0; f < 4; ++f) {
-    r[f] = _mm512_permutex2var_pd(u[f], lo4, u[f + 4]);
-    r[f + 4] = _mm512_permutex2var_pd(u[f], hi4, u[f + 4]);
-  }
-}
 
 // The 8 records of index[0..7], transposed into fields.
 inline void load_fields(const double* records, const std::uint32_t* index, __m512d field[8]) {

@@ -62,7 +62,7 @@ void measure_contacts(const Particles& p, const NeighbourList& list, ThreadShare
 }  // namespace
 
 void compute_contact_forces(PackedParticles& packed, Particles& p, const NeighbourList& list,
-                            const Decomposition& threads, int buffer, const ContactLaw& law, double L, double dt,
+                            const Decomposition& threads, const ContactLaw& law, double L, double dt,
                             ContactMeasurements* measure, ForcePass pass) {
   if (threads.team != omp_get_num_threads()) {
     std::fprintf(stderr, "jamdem: internal error: a neighbour list built by %d threads used by %d\n", threads.team,
@@ -74,7 +74,6 @@ void compute_contact_forces(PackedParticles& packed, Particles& p, const Neighbo
   // Each thread the blocks of its own particles (whole windows, so whole
   // blocks), from its own records. Which thread computes a block changes
   // no bit of it.
-  packed.refresh(p, threads, buffer);
   const ThreadShare mine = threads.this_thread();
   const double* records = packed.records();
   const std::size_t first = mine.first_unit(kLanes), last = mine.last_unit(kLanes);

@@ -46,9 +46,9 @@ struct ForcePass {
   bool pairs = false;     // each pair once (kernels/block_forces.hpp, "Pair forces"): where the path has it
 };
 
-// Forces into p.fx, p.fy, p.fz, through `packed` (sized for `threads` by
-// PackedParticles::resize; the pass fills it, its ghosts from published
-// buffer `buffer`). A team function, on the team that built `list` and
+// Forces into p.fx, p.fy, p.fz, from the calling thread's records in
+// `packed` (sized for `threads` by PackedParticles::resize and refreshed
+// from p and published buffer `buffer`, PackedParticles::refresh). A team function, on the team that built `list` and
 // `threads` (kernels/decomposition.hpp): call it
 // from every thread of a parallel region (or from serial code, for one
 // thread). Each thread computes its own share and does not wait for the
@@ -58,7 +58,7 @@ struct ForcePass {
 // goes (ForcePass); no value depends on it, only the speed
 // (src/force_pass_choice.hpp chooses).
 void compute_contact_forces(PackedParticles& packed, Particles& p, const NeighbourList& list,
-                            const Decomposition& threads, int buffer, const ContactLaw& law, double L, double dt,
+                            const Decomposition& threads, const ContactLaw& law, double L, double dt,
                             ContactMeasurements* measure = nullptr, ForcePass pass = {});
 
 }  // namespace jamdem

@@ -202,9 +202,9 @@ std::string isa_in_use() {
 void use_isa(const IsaPath& path) { forced.store(&path, std::memory_order_relaxed); }
 
 void compute_contact_forces(PackedParticles& packed, Particles& p, const NeighbourList& list,
-                            const Decomposition& threads, int buffer, const ContactLaw& law, double L, double dt,
+                            const Decomposition& threads, const ContactLaw& law, double L, double dt,
                             ContactMeasurements* measure, ForcePass pass) {
-  active_isa().kernels->compute_contact_forces(packed, p, list, threads, buffer, law, L, dt, measure, pass);
+  active_isa().kernels->compute_contact_forces(packed, p, list, threads, law, L, dt, measure, pass);
 }
 
 double integrate(Particles& p, const NeighbourList& list, const Decomposition& threads, PackedParticles& packed,

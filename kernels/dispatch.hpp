@@ -24,7 +24,7 @@ namespace jamdem {
 
 // One path's kernels.
 struct KernelTable {
-  void (*compute_contact_forces)(PackedParticles&, Particles&, const NeighbourList&, const Decomposition&, int,
+  void (*compute_contact_forces)(PackedParticles&, Particles&, const NeighbourList&, const Decomposition&,
                                  const ContactLaw&, double, double, ContactMeasurements*, ForcePass);
   double (*integrate)(Particles&, const NeighbourList&, const Decomposition&, PackedParticles&, int, double, double,
                       double, Velocities*, double);

@@ -9,6 +9,7 @@
 
 #include "kernels/isa_kernels.hpp"
 #include "kernels/move_helpers.hpp"
+#include "kernels/records_simd.hpp"
 
 namespace jamdem::JAMDEM_ISA_NS {
 
@@ -53,34 +54,42 @@ double step(Particles& p, const NeighbourList& list, const Decomposition& thread
   const double* __restrict sx0 = list.sx0.data();
   const double* __restrict sy0 = list.sy0.data();
   const double* __restrict sz0 = list.sz0.data();
-  // This thread's share of the particles (kernels/decomposition.hpp), as one SIMD loop
-  // with its own reductions. The largest displacement does not depend on the
-  // order the maxima are taken in (d2 >= 0, never -0); `poison` sums 0 d2,
-  // which is 0 unless some d2 is not finite, in any order.
+  // This thread's share of the particles (kernels/decomposition.hpp), as
+  // SIMD loops with their own reductions, a chunk at a time, each chunk's
+  // records written while its fields are in L1. The largest displacement
+  // does not depend on the order the maxima are taken in (d2 >= 0, never
+  // -0); `poison` sums 0 d2, which is 0 unless some d2 is not finite, in any
+  // order.
   const ThreadShare mine = threads.this_thread();
+  double* records = packed.records_of_mine();
+  constexpr std::size_t kChunk = 256;  // 14 kB of the fields a record holds
+  for (std::size_t c = mine.begin; c < mine.end; c += kChunk) {
+    const std::size_t c_end = std::min(mine.end, c + kChunk);
 #pragma omp simd reduction(max : max2) reduction(+ : poison)
-  for (std::size_t i = mine.begin; i < mine.end; ++i) {
-    const double inv_m = inv_mass[i] * inv_mass_scale;
-    const double a = 0.5 * gamma_b * dt * inv_m;
-    const double keep = (1 - a) / (1 + a);
-    const double push = inv_m * dt2_over_L / (1 + a);
-    const double ux = at_rest_to_zero(keep * dsx[i] + push * fx[i]);
-    const double uy = at_rest_to_zero(keep * dsy[i] + push * fy[i]);
-    const double uz = at_rest_to_zero(keep * dsz[i] + push * fz[i]);
-    if constexpr (Measure) {
-      v->x[i] = v_scale * (ux + dsx[i]);
-      v->y[i] = v_scale * (uy + dsy[i]);
-      v->z[i] = v_scale * (uz + dsz[i]);
+    for (std::size_t i = c; i < c_end; ++i) {
+      const double inv_m = inv_mass[i] * inv_mass_scale;
+      const double a = 0.5 * gamma_b * dt * inv_m;
+      const double keep = (1 - a) / (1 + a);
+      const double push = inv_m * dt2_over_L / (1 + a);
+      const double ux = at_rest_to_zero(keep * dsx[i] + push * fx[i]);
+      const double uy = at_rest_to_zero(keep * dsy[i] + push * fy[i]);
+      const double uz = at_rest_to_zero(keep * dsz[i] + push * fz[i]);
+      if constexpr (Measure) {
+        v->x[i] = v_scale * (ux + dsx[i]);
+        v->y[i] = v_scale * (uy + dsy[i]);
+        v->z[i] = v_scale * (uz + dsz[i]);
+      }
+      double x = sx[i] + ux, y = sy[i] + uy, z = sz[i] + uz;
+      wrap(x, imx[i]);
+      wrap(y, imy[i]);
+      wrap(z, imz[i]);
+      dsx[i] = ux, dsy[i] = uy, dsz[i] = uz;
+      sx[i] = x, sy[i] = y, sz[i] = z;
+      const double d2 = moved2_since_build(x, y, z, sx0[i], sy0[i], sz0[i]);
+      poison += 0.0 * d2;
+      max2 = std::max(max2, d2);
     }
-    double x = sx[i] + ux, y = sy[i] + uy, z = sz[i] + uz;
-    wrap(x, imx[i]);
-    wrap(y, imy[i]);
-    wrap(z, imz[i]);
-    dsx[i] = ux, dsy[i] = uy, dsz[i] = uz;
-    sx[i] = x, sy[i] = y, sz[i] = z;
-    const double d2 = moved2_since_build(x, y, z, sx0[i], sy0[i], sz0[i]);
-    poison += 0.0 * d2;
-    max2 = std::max(max2, d2);
+    write_records(p, mine.begin, c, c_end, records);
   }
   // Then its exports' new records, for the other threads' next force pass.
   publish_exports(p, threads, packed, buffer);

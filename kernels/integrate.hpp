@@ -37,8 +37,11 @@ struct Velocities {
 // the input of the rebuild rule and of blow-up detection, at no extra pass
 // over memory.
 //
-// Each thread also publishes the new records of its exports into `packed`'s
-// buffer `buffer`, the one the next step's force pass reads.
+// Each thread also writes its share's new records into its own records in
+// `packed` (so that the next force pass needs only PackedParticles::
+// refresh_ghosts) and publishes its exports' into `packed`'s buffer
+// `buffer`, the one the next step's force pass reads. `packed` must be
+// sized for `threads` (PackedParticles::resize).
 //
 // A team function: call it from every thread of a parallel region (or from
 // serial code, for one thread). Each thread moves its own share; it does not

@@ -19,7 +19,7 @@ namespace jamdem::JAMDEM_ISA_NS {
 
 // As jamdem::compute_contact_forces and jamdem::integrate, for this path.
 void compute_contact_forces(PackedParticles& packed, Particles& p, const NeighbourList& list,
-                            const Decomposition& threads, int buffer, const ContactLaw& law, double L, double dt,
+                            const Decomposition& threads, const ContactLaw& law, double L, double dt,
                             ContactMeasurements* measure, ForcePass pass);
 double integrate(Particles& p, const NeighbourList& list, const Decomposition& threads, PackedParticles& packed,
                  int buffer, double L, double dt, double background_viscosity, Velocities* velocity,

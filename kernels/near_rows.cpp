@@ -25,12 +25,11 @@ double moved_since_build(const Particles& p, NeighbourList& list, const Decompos
   return std::sqrt(*std::max_element(list.built_moved2.begin(), list.built_moved2.end()));
 }
 
-void keep_near(PackedParticles& packed, const Particles& p, int buffer, double L, double near_skin,
+void keep_near(const PackedParticles& packed, const Particles& p, double L, double near_skin,
                NeighbourList& list, const Decomposition& threads) {
   constexpr std::uint32_t kLanes = NeighbourList::kLanes, kWindow = NeighbourList::kWindow;
   const ThreadShare mine = threads.this_thread();
   // The pairs' distances now, from the thread's records (what its force pass reads).
-  packed.refresh(p, threads, buffer);
   const double* records = packed.records();
   const auto near_masks = active_isa().kernels->near_masks;
   const std::uint32_t zero_slot = list.pairs ? list.half_entries(mine) : 0;

@@ -125,11 +125,12 @@ void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, Nei
 // use up the skin in tens of steps, a thick build lasts and the force
 // pass runs over thin rows, filtered again as often as they are used up
 // (src/skin_rule.hpp). near_skin must not exceed built_margin_left(L,
-// moved_since_build(...)). The distances are the records' (p's, into
-// packed's records, refreshed from p and published buffer `buffer` as the
-// force pass does). The half lists stay the build's. Team functions, by
+// moved_since_build(...)). The distances are the calling thread's records'
+// in `packed`, refreshed as for the force pass (PackedParticles::refresh);
+// p's positions become what the near rows' displacements are measured
+// from. The half lists stay the build's. Team functions, by
 // the team that built the list; each thread filters its own blocks.
-void keep_near(PackedParticles& packed, const Particles& p, int buffer, double L, double near_skin,
+void keep_near(const PackedParticles& packed, const Particles& p, double L, double near_skin,
                NeighbourList& list, const Decomposition& threads);
 // The largest reduced displacement since the build, max_i |s_i - s_i(build)|
 // (times L: the build's D), every thread the same.

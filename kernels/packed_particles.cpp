@@ -18,6 +18,7 @@ void PackedParticles::resize(const Particles& p, const Decomposition& threads, i
   double* to = published[buffer].data() + Record::kFields * threads.export_begin[t];
   for (std::size_t e = 0; e < exports.size(); ++e) pack(p, exports[e], to + Record::kFields * e);
 #pragma omp barrier
+  refresh(p, threads, buffer);
 }
 
 void PackedParticles::refresh(const Particles& p, const Decomposition& threads, int buffer) {
@@ -25,7 +26,12 @@ void PackedParticles::refresh(const Particles& p, const Decomposition& threads, 
   const ThreadShare mine = threads.this_thread();
   double* __restrict r = local[t].data();
   for (std::size_t i = mine.begin; i < mine.end; ++i) pack(p, i, r + Record::kFields * (i - mine.begin));
-  r += Record::kFields * mine.size();
+  refresh_ghosts(threads, buffer);
+}
+
+void PackedParticles::refresh_ghosts(const Decomposition& threads, int buffer) {
+  const std::size_t t = static_cast<std::size_t>(omp_get_thread_num());
+  double* __restrict r = local[t].data() + Record::kFields * threads.this_thread().size();
   const double* __restrict from = published[buffer].data();
   const std::vector<std::uint32_t>& source = threads.ghost_record[t];
   // memcpy of a fixed size, which GCC inlines as moves: std::copy_n became a

@@ -6,14 +6,17 @@
 //
 // Each thread has its own record array: first the particles of its share
 // (kernels/decomposition.hpp), in memory order, then its ghosts, the other
-// threads' particles that its lists name. Each force
-// pass first copies them afresh: its share from the particle arrays, which
-// only this thread writes, and its ghosts from the records their owners
-// published: a line that one core has just rewritten costs the other core a
-// transfer between them, and two threads reading one shared array which the
-// integration had rewritten ran the force loop at half speed
-// (bench/README.md, step 15). It is the ghost-atom exchange of a
-// domain-decomposed MPI code, done by plain copies.
+// threads' particles that its lists name. Before each force pass its
+// ghosts are copied afresh from the records their owners published: a line
+// that one core has just rewritten costs the other core a transfer between
+// them, and two threads reading one shared array which the integration had
+// rewritten ran the force loop at half speed (bench/README.md, step 15). It
+// is the ghost-atom exchange of a domain-decomposed MPI code, done by plain
+// copies. Its share, which only this thread writes, is written by its
+// integration (kernels/integrate.hpp), from registers and lines still in L1;
+// packing it again from the particle arrays before each pass took a tenth of
+// a two-thread step at N = 27000 (bench/README.md, step 25). After a build,
+// or whatever else moved the particles, refresh() packs it from them.
 //
 // Publishing: each thread's exports (its particles that other threads'
 // lists name) are written by its integration into a compact record buffer,
@@ -22,6 +25,7 @@
 // step 19). There are two buffers, one per step parity: the force pass of
 // step n reads buffer n % 2 while a thread that is ahead already integrates
 // step n and publishes into the other, so a step needs one barrier, not two.
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -64,6 +68,25 @@ struct Record {
 #undef JAMDEM_VALUE
     return 0.0;  // an unused slot
   }
+  // The array of p that slot `S` holds (nullptr for an unused slot).
+  template <int S>
+  [[gnu::always_inline]] static const double* column(const Particles& p) {
+#define JAMDEM_COLUMN(name, type, slot, checkpointed) \
+  if constexpr (slot == S) return doubles(p.name.data()); \
+  else
+    JAMDEM_PARTICLE_FIELDS(JAMDEM_COLUMN)
+#undef JAMDEM_COLUMN
+    return nullptr;
+  }
+
+ private:
+  // A column of doubles as itself: what a record slot holds (the other
+  // fields' columns, in no slot, never get here).
+  template <class T>
+  [[gnu::always_inline]] static const double* doubles(const T* column) {
+    if constexpr (std::is_same_v<T, double>) return column;
+    else return nullptr;
+  }
 };
 static_assert(Record::valid(), "two fields in one record slot, or a slot outside the record");
 
@@ -74,16 +97,21 @@ struct PackedParticles {
   // thread t's pair forces (x, y, z, 0) by their slots (NeighbourList::pair_slot).
   std::vector<AlignedVector<double>> pair_force;
 
-  // Size each thread's records for `threads`, which this team built, and
+  // Size each thread's records for `threads`, which this team built,
   // publish its exports from p into buffer `buffer`, the one the next force
-  // pass reads. A team function: when it returns, every thread's exports
-  // are published.
+  // pass reads, and refresh its records for that pass. A team function:
+  // when it returns, every thread's exports are published.
   void resize(const Particles& p, const Decomposition& threads, int buffer);
   // Copy the calling thread's share from p and its ghosts from buffer
   // `buffer` into its records. Writes only the thread's own records.
   void refresh(const Particles& p, const Decomposition& threads, int buffer);
+  // Only the ghosts: where the share's records already hold p's values
+  // (the thread's integration wrote them, and nothing has moved a particle
+  // since).
+  void refresh_ghosts(const Decomposition& threads, int buffer);
   // The calling thread's records, indexed as its sliced list entries are.
   const double* records() const { return local[static_cast<std::size_t>(omp_get_thread_num())].data(); }
+  double* records_of_mine() { return local[static_cast<std::size_t>(omp_get_thread_num())].data(); }
   // The calling thread's pair forces, `slots` of them, zero when first
   // sized. Out of line, in the baseline code, like every std::vector member
   // the kernels call: an instantiation compiled into an ISA path's objects

@@ -83,7 +83,6 @@ void Engine::change_dt(double dt) {
   if (dt == dt_) return;
   state_.particles.carry_velocities(dt_, dt);
   dt_ = dt;
-  republish_ = true;
 }
 
 void Engine::run(std::int64_t count, bool measure_last) {
@@ -110,6 +109,18 @@ void Engine::run(std::int64_t count, bool measure_last) {
       // reads; the integration writes the other (kernels/packed_particles.hpp).
       const int buffer = static_cast<int>((state_.step + k) % 2), next = 1 - buffer;
       const double L = state_.box_length_at(state_.step + k, dt_);
+      // This step's records, once, before the first pass that reads them:
+      // the ghosts from `buffer`, the share's as the last step's integration
+      // wrote them. A block's first step packs and publishes all of them
+      // from p, which may have been changed between blocks (change_dt).
+      bool records_ready = false;
+      const auto refresh_records = [&] {
+        if (k == 0)
+          packed_.resize(state_.particles, threads_, buffer);
+        else
+          packed_.refresh_ghosts(threads_, buffer);
+        records_ready = true;
+      };
       if (k > 0) moved2 = largest_moved2(team, buffer);  // every thread the same maxima: the same decision
       const double moved = L * std::sqrt(moved2);
       const Failure f = !(moved < 0.25 * L) ? Failure::BlowUp : L < 2 * range_ ? Failure::BoxTooSmall : Failure::None;
@@ -144,7 +155,7 @@ void Engine::run(std::int64_t count, bool measure_last) {
                                                L, L * moved_since_build(state_.particles, list_, threads_));
       // A box shrunk below twice a thick list's range: built again, thinner.
       const bool outgrown = list_.builds > 0 && L < 2 * (largest_diameter_ + list_.built_skin);
-      if (!ours || republish_ || outgrown || (renew && !can_filter)) {
+      if (!ours || outgrown || (renew && !can_filter)) {
         // Else the last build's skin (the floor for the first list: 0 raised to it).
         // The cell search needs the box to exceed twice the range; with the
         // profile's skin it does (checked above). A thicker skin keeps a
@@ -164,16 +175,17 @@ void Engine::run(std::int64_t count, bool measure_last) {
         mine.force_pass.begin_due_trial();
         mine.busy = 0;
         packed_.resize(state_.particles, threads_, buffer);  // this team's records, its exports published
+        records_ready = true;
 #pragma omp single
         {
           contacts_.resize(state_.particles.size(), list_.entries());
-          republish_ = false;  // every thread has taken the decision (the build has barriers)
           rows_at_step_ = state_.step + k;
         }
         moved2 = 0;
-        if (renew && near_skin < skin) keep_near(packed_, state_.particles, buffer, L, near_skin, list_, threads_);
+        if (renew && near_skin < skin) keep_near(packed_, state_.particles, L, near_skin, list_, threads_);
       } else if (renew) {
-        keep_near(packed_, state_.particles, buffer, L, near_skin, list_, threads_);
+        refresh_records();
+        keep_near(packed_, state_.particles, L, near_skin, list_, threads_);
 #pragma omp single
         rows_at_step_ = state_.step + k;
         moved2 = 0;
@@ -181,7 +193,8 @@ void Engine::run(std::int64_t count, bool measure_last) {
       mark(&PassSeconds::neighbours);
       const bool measure = measure_last && k == count - 1;
       const double start = omp_get_wtime();
-      compute_contact_forces(packed_, state_.particles, list_, threads_, buffer, law_, L, dt_,
+      if (!records_ready) refresh_records();
+      compute_contact_forces(packed_, state_.particles, list_, threads_, law_, L, dt_,
                              measure ? &contacts_ : nullptr, mine.force_pass.pass());
       if (!measure) mine.force_pass.timed(omp_get_wtime() - start);  // a measuring pass does more
       mark(&PassSeconds::forces);

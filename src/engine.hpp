@@ -72,8 +72,9 @@ class Engine {
   void check_overlaps(double limit) const;
 
   // The time step from now on (a new phase's): the displacements of the last
-  // step are scaled to it, so that velocities carry over, and the next step
-  // rebuilds the lists and publishes the particles afresh.
+  // step are scaled to it, so that velocities carry over (the next block
+  // packs and publishes every record afresh, as after any change to the
+  // particles between blocks).
   void change_dt(double dt);
   double dt() const { return dt_; }
   // The factor on every inverse mass at `step`: 1, or under growth-driven
@@ -101,7 +102,6 @@ class Engine {
   double background_viscosity_;
   bool growth_;
   double dt_;
-  bool republish_ = false;  // change_dt: the published records hold the old displacements
   SkinRule skin_rule_;
   std::int64_t rows_at_step_ = 0;  // when the rows in use were made (a build, or near rows)
   CellGrid grid_;

@@ -61,10 +61,10 @@ double Minimiser::largest_moved2(int team) const {
 
 // As the engine's rule (src/engine.cpp): every thread takes the same
 // decision from the same maxima; a list of another team is rebuilt.
-void Minimiser::rebuild_if_due(int team, double moved2, int buffer, Tally& mine) {
+bool Minimiser::rebuild_if_due(int team, double moved2, int buffer, Tally& mine) {
   const double L = state_.box_length(tau0_);
   if (list_.builds > 0 && threads_.team == team && !republish_ && 2 * L * std::sqrt(moved2) < list_.displacement_margin(L))
-    return;
+    return false;
   barrier_.wait(team);  // every thread has read the tallies before any resets its own
   rebuild_neighbours(state_.particles, L, skin_, grid_, list_, threads_, false);  // full lists only
   packed_.resize(state_.particles, threads_, buffer);  // the records the next force pass reads
@@ -74,6 +74,7 @@ void Minimiser::rebuild_if_due(int team, double moved2, int buffer, Tally& mine)
     contacts_.resize(state_.particles.size(), list_.entries());
     republish_ = false;
   }
+  return true;
 }
 
 Minimiser::Outcome Minimiser::run(std::int64_t count) {
@@ -103,8 +104,9 @@ Minimiser::Outcome Minimiser::run(std::int64_t count) {
         blew_up = true;
         break;
       }
-      rebuild_if_due(team, moved2, buffer, mine);
-      compute_contact_forces(packed_, state_.particles, list_, threads_, buffer, spring_, L, tau0_);
+      // FIRE moves write no records: packed again from p, unless the build just did
+      if (!rebuild_if_due(team, moved2, buffer, mine)) packed_.refresh(state_.particles, threads_, buffer);
+      compute_contact_forces(packed_, state_.particles, list_, threads_, spring_, L, tau0_);
       fire_terms(state_.particles, threads_, L, terms_);
       barrier_.wait(team);
       sums = fire_sums(terms_);
@@ -153,8 +155,8 @@ void Minimiser::measure() {
   {
     const int team = omp_get_num_threads();
     Tally& mine = tallies_[static_cast<std::size_t>(omp_get_thread_num())];
-    rebuild_if_due(team, largest_moved2(team), buffer, mine);
-    compute_contact_forces(packed_, state_.particles, list_, threads_, buffer, spring_, L, tau0_, &contacts_);
+    if (!rebuild_if_due(team, largest_moved2(team), buffer, mine)) packed_.refresh(state_.particles, threads_, buffer);
+    compute_contact_forces(packed_, state_.particles, list_, threads_, spring_, L, tau0_, &contacts_);
     barrier_.wait(team);
   }
 }

@@ -73,7 +73,8 @@ class Minimiser {
   };
   std::vector<Tally> tallies_;
   double largest_moved2(int team) const;
-  void rebuild_if_due(int team, double moved2, int buffer, Tally& mine);
+  // Whether it rebuilt (the records then hold p and buffer `buffer`).
+  bool rebuild_if_due(int team, double moved2, int buffer, Tally& mine);
 };
 
 }  // namespace jamdem

@@ -6,6 +6,7 @@ add_executable(jamdem_tests
   test_two_spheres.cpp
   test_forces.cpp
   test_near_rows.cpp
+  test_records.cpp
   test_conservation.cpp
   test_affine.cpp
   test_observables.cpp

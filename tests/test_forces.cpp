@@ -104,7 +104,7 @@ TEST(ContactForces, AreTheScalarPairLawSummedInListOrderToTheBit) {
       {
         rebuild_neighbours(p, L, skin, grid, list, threads, pass.pairs);
         packed.resize(p, threads, 0);
-        compute_contact_forces(packed, p, list, threads, 0, law, L, dt, nullptr, pass);
+        compute_contact_forces(packed, p, list, threads, law, L, dt, nullptr, pass);
       }
       std::size_t rows_of_four = 0, pair_left = 0, odd_rows = 0, ghosts = 0;  // every path of the kernel must run
       const std::vector<std::uint32_t>& rows_at = pass.pairs ? list.half_block_offset : list.block_offset;

@@ -88,12 +88,12 @@ TEST(NearRows, KeepEveryPairWithinTheirSkinInListOrderAndTheBuiltRowsBits) {
           rebuild_neighbours(p, L, built_skin, grid, list, threads, pairs);
           packed.resize(p, threads, 0);
           const ForcePass pass{.prefetch = false, .pairs = pairs};
-          compute_contact_forces(packed, p, list, threads, 0, engine.law(), L, dt, nullptr, pass);
+          compute_contact_forces(packed, p, list, threads, engine.law(), L, dt, nullptr, pass);
 #pragma omp barrier
 #pragma omp single
           fx = p.fx, fy = p.fy, fz = p.fz;
-          keep_near(packed, p, 0, L, near_skin, list, threads);
-          compute_contact_forces(packed, p, list, threads, 0, engine.law(), L, dt, nullptr, pass);
+          keep_near(packed, p, L, near_skin, list, threads);
+          compute_contact_forces(packed, p, list, threads, engine.law(), L, dt, nullptr, pass);
           // Each thread reads its blocks' near entries back as particles.
           const ThreadShare mine = threads.this_thread();
           const auto& ghosts = threads.ghosts[static_cast<std::size_t>(omp_get_thread_num())];
