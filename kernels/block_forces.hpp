@@ -39,6 +39,15 @@
 // first_slot, the second sums block b's. The buffer (32 bytes a pair) can
 // outgrow the caches where the records fit in them, so each thread measures
 // which pays (src/force_pass_choice.hpp).
+//
+// Measurements (every path): an output step's sums over each particle's
+// contacts (kernels/contact_forces.cpp) take the pair law's parts of every
+// entry of a block's built rows, whose row r of a lane is entry r of its
+// particle's list:
+//   void block_parts(const double* records, const NeighbourList& list, std::size_t b,
+//                    std::size_t share_begin, const ForceConstants& constants, BlockParts& parts);
+// writes them at r * kLanes + lane (PackedParticles::parts_of_mine gives
+// room for the block's entries).
 #include <cstdint>
 
 #include "kernels/neighbours.hpp"

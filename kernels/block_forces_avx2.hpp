@@ -147,5 +147,40 @@ void block_forces(const double* records, const NeighbourList& list, std::size_t 
   }
 }
 
+// Measurements: the parts of rows [e, e + R kLanes) of the built rows, a
+// block's whose rows begin at `begin`, into parts at entry - begin: 2 R half
+// rows, half row u the lanes of half u % 2.
+template <int R>
+inline void store_parts_rows(const __m256d own[2][8], const LaneConstants<Avx2>& c, const double* records,
+                             const std::uint32_t* built_sliced, std::uint32_t e, std::uint32_t begin,
+                             BlockParts& parts) {
+  constexpr int H = 2 * R;
+  __m256d j[H][8];
+  for (int u = 0; u < H; ++u) load_fields(records, built_sliced + e + u * (kLanes / 2), j[u]);
+  lane_parts<Avx2, H>([&](int u) { return own[u % 2]; }, j, c,
+                      [&](int u, __m256d x, __m256d y, __m256d z, __m256d overlap, __m256d f_over_r, __m256d touching) {
+                        const std::size_t at = e - begin + u * (kLanes / 2);
+                        _mm256_store_pd(parts.x.data() + at, x);
+                        _mm256_store_pd(parts.y.data() + at, y);
+                        _mm256_store_pd(parts.z.data() + at, z);
+                        _mm256_store_pd(parts.overlap.data() + at, overlap);
+                        _mm256_store_pd(parts.f_over_r.data() + at, f_over_r);
+                        const int bits = _mm256_movemask_pd(touching);
+                        for (std::uint32_t l = 0; l < kLanes / 2; ++l) parts.touching[at + l] = (bits >> l) & 1;
+                      });
+}
+
+void block_parts(const double* records, const NeighbourList& list, std::size_t b, std::size_t share_begin,
+                 const ForceConstants& constants, BlockParts& parts) {
+  __m256d fields[2][8];
+  load_own(records, list.built_lane_particle.data() + b * kLanes, share_begin, fields);
+  const LaneConstants<Avx2> c = lane_constants(constants);
+  const std::uint32_t begin = list.block_offset[b], end = list.block_offset[b + 1];
+  std::uint32_t e = begin;
+  for (; e + 2 * kLanes <= end; e += 2 * kLanes)
+    store_parts_rows<2>(fields, c, records, list.built_sliced.data(), e, begin, parts);
+  if (e < end) store_parts_rows<1>(fields, c, records, list.built_sliced.data(), e, begin, parts);
+}
+
 }  // namespace
 }  // namespace jamdem::JAMDEM_ISA_NS

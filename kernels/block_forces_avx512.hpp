@@ -148,6 +148,37 @@ void block_forces(const double* records, const NeighbourList& list, std::size_t 
     p.fz[lane[l]] = sum[2][l];
   }
 }
+// Measurements: the parts of rows [e, e + R kLanes) of the built rows, a
+// block's whose rows begin at `begin`, into parts at entry - begin.
+template <int R>
+inline void store_parts_rows(const __m512d own[8], const LaneConstants<Avx512>& c, const double* records,
+                             const std::uint32_t* built_sliced, std::uint32_t e, std::uint32_t begin,
+                             BlockParts& parts) {
+  __m512d j[R][8];
+  for (int u = 0; u < R; ++u) load_fields(records, built_sliced + e + u * kLanes, j[u]);
+  lane_parts<Avx512, R>([&](int) { return own; }, j, c,
+                        [&](int u, __m512d x, __m512d y, __m512d z, __m512d overlap, __m512d f_over_r, __mmask8 touching) {
+                          const std::size_t at = e - begin + u * kLanes;
+                          _mm512_store_pd(parts.x.data() + at, x);
+                          _mm512_store_pd(parts.y.data() + at, y);
+                          _mm512_store_pd(parts.z.data() + at, z);
+                          _mm512_store_pd(parts.overlap.data() + at, overlap);
+                          _mm512_store_pd(parts.f_over_r.data() + at, f_over_r);
+                          for (std::uint32_t l = 0; l < kLanes; ++l) parts.touching[at + l] = (touching >> l) & 1u;
+                        });
+}
+
+void block_parts(const double* records, const NeighbourList& list, std::size_t b, std::size_t share_begin,
+                 const ForceConstants& constants, BlockParts& parts) {
+  __m512d fields[8];
+  load_own(records, list.built_lane_particle.data() + b * kLanes, share_begin, fields);
+  const LaneConstants<Avx512> c = lane_constants(constants);
+  const std::uint32_t begin = list.block_offset[b], end = list.block_offset[b + 1];
+  std::uint32_t e = begin;
+  for (; e + 2 * kLanes <= end; e += 2 * kLanes)
+    store_parts_rows<2>(fields, c, records, list.built_sliced.data(), e, begin, parts);
+  if (e < end) store_parts_rows<1>(fields, c, records, list.built_sliced.data(), e, begin, parts);
+}
 #pragma GCC diagnostic pop
 
 }  // namespace

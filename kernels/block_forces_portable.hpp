@@ -103,5 +103,27 @@ void sum_pair_forces(const NeighbourList& list, std::size_t b, const double* pai
   store_lane_sums(lane, fx, fy, fz, p);
 }
 
+// Measurements: the parts of block b's built rows, entry by entry.
+void block_parts(const double* records, const NeighbourList& list, std::size_t b, std::size_t share_begin,
+                 const ForceConstants& constants, BlockParts& parts) {
+  const std::uint32_t* lane = list.built_lane_particle.data() + b * kLanes;
+  const std::uint32_t begin = list.block_offset[b], end = list.block_offset[b + 1];
+  for (std::uint32_t l = 0; l < kLanes; ++l) {
+    const std::uint32_t own = lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0];
+    const double* i = records + std::size_t{Record::kFields} * (own - share_begin);
+    for (std::uint32_t e = begin + l; e < end; e += kLanes) {
+      const double* j = records + std::size_t{Record::kFields} * list.built_sliced[e];
+      const PairContact pc = pair_contact(i[Record::sx], i[Record::sy], i[Record::sz], i[Record::dsx], i[Record::dsy],
+                                          i[Record::dsz], 0.5 * i[Record::diameter], j[Record::sx], j[Record::sy],
+                                          j[Record::sz], j[Record::dsx], j[Record::dsy], j[Record::dsz],
+                                          j[Record::diameter], constants.L, constants.v_scale, constants.k,
+                                          constants.gamma);
+      const std::size_t at = e - begin;
+      parts.x[at] = pc.x, parts.y[at] = pc.y, parts.z[at] = pc.z;
+      parts.overlap[at] = pc.overlap, parts.f_over_r[at] = pc.f_over_r, parts.touching[at] = pc.touching;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace jamdem::JAMDEM_ISA_NS

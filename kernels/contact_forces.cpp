@@ -16,46 +16,52 @@
 #endif
 #include "kernels/isa_kernels.hpp"
 #include "kernels/near_masks.hpp"
-#include "kernels/pair_contact.hpp"
 
 namespace jamdem::JAMDEM_ISA_NS {
 
 namespace {
 
-// An output step's sums over each particle's contacts, in its list order
-// (from p, which holds what the records hold).
-void measure_contacts(const Particles& p, const NeighbourList& list, ThreadShare mine,
+// An output step's sums over each particle's contacts, in its list order:
+// block by block of the build's rows, whose row r of a lane is entry r of its
+// particle's list, the pair law's parts from the path's vector kernel, then
+// summed as pair_contact's (the same bits as that loop over p's particles,
+// which took 2.5 ms a row on one thread of two at N = 27000: bench/README.md,
+// step 25).
+void measure_contacts(const double* records, PackedParticles& packed, const NeighbourList& list, ThreadShare mine,
                       const ForceConstants& constants, ContactMeasurements* m) {
-  const std::uint32_t* __restrict nb = list.neighbour.data();
-  for (std::size_t i = mine.begin; i < mine.end; ++i) {
-    double w[6] = {0, 0, 0, 0, 0, 0};
-    double energy = 0, overlap_sum = 0, overlap_max = 0;
-    std::uint32_t contacts = 0;
-    for (std::uint32_t e = list.offset[i]; e < list.offset[i + 1]; ++e) {
-      const std::uint32_t j = nb[e];
-      const PairContact pc =
-          pair_contact(p.sx[i], p.sy[i], p.sz[i], p.dsx[i], p.dsy[i], p.dsz[i], 0.5 * p.diameter[i], p.sx[j], p.sy[j],
-                       p.sz[j], p.dsx[j], p.dsy[j], p.dsz[j], p.diameter[j], constants.L, constants.v_scale,
-                       constants.k, constants.gamma);
-      m->in_contact[e] = pc.touching;
-      if (!pc.touching) continue;
-      const double h = 0.5 * pc.f_over_r;
-      w[0] += h * pc.x * pc.x;
-      w[1] += h * pc.y * pc.y;
-      w[2] += h * pc.z * pc.z;
-      w[3] += h * pc.x * pc.y;
-      w[4] += h * pc.x * pc.z;
-      w[5] += h * pc.y * pc.z;
-      energy += 0.25 * constants.k * pc.overlap * pc.overlap;
-      overlap_sum += pc.overlap;
-      overlap_max = std::max(overlap_max, pc.overlap);
-      ++contacts;
+  for (std::size_t b = mine.first_unit(kLanes); b < mine.last_unit(kLanes); ++b) {
+    const std::uint32_t begin = list.block_offset[b];
+    BlockParts& parts = packed.parts_of_mine(list.block_offset[b + 1] - begin);
+    block_parts(records, list, b, mine.begin, constants, parts);
+    for (std::uint32_t l = 0; l < kLanes; ++l) {
+      const std::uint32_t i = list.built_lane_particle[b * kLanes + l];
+      if (i == NeighbourList::kNoParticle) continue;
+      double w[6] = {0, 0, 0, 0, 0, 0};
+      double energy = 0, overlap_sum = 0, overlap_max = 0;
+      std::uint32_t contacts = 0;
+      for (std::uint32_t r = 0; r < list.offset[i + 1] - list.offset[i]; ++r) {
+        const std::size_t at = std::size_t{r} * kLanes + l;
+        m->in_contact[list.offset[i] + r] = parts.touching[at];
+        if (!parts.touching[at]) continue;
+        const double x = parts.x[at], y = parts.y[at], z = parts.z[at], overlap = parts.overlap[at];
+        const double h = 0.5 * parts.f_over_r[at];
+        w[0] += h * x * x;
+        w[1] += h * y * y;
+        w[2] += h * z * z;
+        w[3] += h * x * y;
+        w[4] += h * x * z;
+        w[5] += h * y * z;
+        energy += 0.25 * constants.k * overlap * overlap;
+        overlap_sum += overlap;
+        overlap_max = std::max(overlap_max, overlap);
+        ++contacts;
+      }
+      for (int c = 0; c < 6; ++c) m->virial[c][i] = w[c];
+      m->energy[i] = energy;
+      m->overlap_sum[i] = overlap_sum;
+      m->overlap_max[i] = overlap_max;
+      m->contacts[i] = contacts;
     }
-    for (int c = 0; c < 6; ++c) m->virial[c][i] = w[c];
-    m->energy[i] = energy;
-    m->overlap_sum[i] = overlap_sum;
-    m->overlap_max[i] = overlap_max;
-    m->contacts[i] = contacts;
   }
 }
 
@@ -97,7 +103,7 @@ void compute_contact_forces(PackedParticles& packed, Particles& p, const Neighbo
     const std::uint32_t prefetch_until = pass.prefetch ? list.block_offset[last] : 0;
     for (std::size_t b = first; b < last; ++b) block_forces(records, list, b, mine.begin, constants, prefetch_until, p);
   }
-  if (measure) measure_contacts(p, list, mine, constants, measure);
+  if (measure) measure_contacts(records, packed, list, mine, constants, measure);
 }
 
 void near_rows_of_block(const double* records, const NeighbourList& list, std::size_t b, std::size_t share_begin,

@@ -53,8 +53,7 @@ struct ForcePass {
 // from every thread of a parallel region (or from serial code, for one
 // thread). Each thread computes its own share and does not wait for the
 // others. `measure`, when given, must be sized to the particles and the
-// list's entries; that pass reads the other shares' particle arrays, so
-// none may move its particles before all are done. `pass`: how the kernel
+// list's entries (that pass, too, reads only the thread's records). `pass`: how the kernel
 // goes (ForcePass); no value depends on it, only the speed
 // (src/force_pass_choice.hpp chooses).
 void compute_contact_forces(PackedParticles& packed, Particles& p, const NeighbourList& list,

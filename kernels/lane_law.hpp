@@ -21,12 +21,12 @@ struct LaneConstants {  // the law's constants in every lane
 };
 
 // Vector u: its own particles' fields own(u)[field], its neighbours' fields
-// j[u][field]; gives term(u, f_over_r x, f_over_r y, f_over_r z), the
-// neighbours' forces on the own particles, in u order.
-template <class V, int H, class Own, class Term>
-inline void lane_law(Own own, const typename V::Reg (&j)[H][8], const LaneConstants<V>& c, Term term) {
+// j[u][field]; gives part(u, x, y, z, overlap, f_over_r, touching), the
+// pair law's parts (as pair_contact's PairContact), in u order.
+template <class V, int H, class Own, class Part>
+inline void lane_parts(Own own, const typename V::Reg (&j)[H][8], const LaneConstants<V>& c, Part part) {
   using R = typename V::Reg;
-  R x[H], y[H], z[H], sigma[H], r2[H], half_r2[H], inv_r[H], f_over_r[H];
+  R x[H], y[H], z[H], sigma[H], r2[H], half_r2[H], inv_r[H], overlap[H], f_over_r[H];
   typename V::Mask touching[H];
   for (int u = 0; u < H; ++u) {  // L minimum_image(s_i - s_j)
     x[u] = V::sub(own(u)[Record::sx], j[u][Record::sx]);
@@ -49,16 +49,25 @@ inline void lane_law(Own own, const typename V::Reg (&j)[H][8], const LaneConsta
     for (int u = 0; u < H; ++u)
       inv_r[u] = V::mul(inv_r[u], V::sub(c.three_halves, V::mul(V::mul(half_r2[u], inv_r[u]), inv_r[u])));
   for (int u = 0; u < H; ++u) {
-    const R overlap = V::sub(sigma[u], V::mul(r2[u], inv_r[u]));
+    overlap[u] = V::sub(sigma[u], V::mul(r2[u], inv_r[u]));
     const R du = V::sub(own(u)[Record::dsx], j[u][Record::dsx]);
     const R dv = V::sub(own(u)[Record::dsy], j[u][Record::dsy]);
     const R dw = V::sub(own(u)[Record::dsz], j[u][Record::dsz]);
     const R vn_r = V::mul(c.v_scale, V::add(V::add(V::mul(du, x[u]), V::mul(dv, y[u])), V::mul(dw, z[u])));
     const R damping = V::mul(V::mul(c.gamma, vn_r), inv_r[u]);
-    f_over_r[u] = V::mul_if(touching[u], V::sub(V::mul(c.k, overlap), damping), inv_r[u]);
+    f_over_r[u] = V::mul_if(touching[u], V::sub(V::mul(c.k, overlap[u]), damping), inv_r[u]);
   }
-  for (int u = 0; u < H; ++u)  // in row order
-    term(u, V::mul(f_over_r[u], x[u]), V::mul(f_over_r[u], y[u]), V::mul(f_over_r[u], z[u]));
+  for (int u = 0; u < H; ++u) part(u, x[u], y[u], z[u], overlap[u], f_over_r[u], touching[u]);
+}
+
+// The same, giving term(u, f_over_r x, f_over_r y, f_over_r z), the
+// neighbours' forces on the own particles, in u order.
+template <class V, int H, class Own, class Term>
+inline void lane_law(Own own, const typename V::Reg (&j)[H][8], const LaneConstants<V>& c, Term term) {
+  using R = typename V::Reg;
+  lane_parts<V, H>(own, j, c, [&](int u, R x, R y, R z, R, R f_over_r, typename V::Mask) {
+    term(u, V::mul(f_over_r, x), V::mul(f_over_r, y), V::mul(f_over_r, z));
+  });
 }
 
 // The same, adding the neighbours' forces to sum(u)[0..2], in u order.

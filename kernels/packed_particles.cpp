@@ -11,6 +11,7 @@ void PackedParticles::resize(const Particles& p, const Decomposition& threads, i
   {
     local.resize(team);
     pair_force.resize(team);
+    parts.resize(team);
     for (auto& b : published) b.resize(Record::kFields * threads.published_records());
   }
   local[t].resize(Record::kFields * (threads.this_thread().size() + threads.ghosts[t].size()));
@@ -46,6 +47,15 @@ double* PackedParticles::pair_forces_of_mine(std::size_t slots) {
   AlignedVector<double>& mine = pair_force[static_cast<std::size_t>(omp_get_thread_num())];
   if (mine.size() != 4 * slots) mine.assign(4 * slots, 0.0);
   return mine.data();
+}
+
+BlockParts& PackedParticles::parts_of_mine(std::size_t entries) {
+  BlockParts& mine = parts[static_cast<std::size_t>(omp_get_thread_num())];
+  if (mine.touching.size() < entries) {
+    for (auto* a : {&mine.x, &mine.y, &mine.z, &mine.overlap, &mine.f_over_r}) a->resize(entries);
+    mine.touching.resize(entries);
+  }
+  return mine;
 }
 
 }  // namespace jamdem

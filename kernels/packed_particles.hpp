@@ -90,12 +90,21 @@ struct Record {
 };
 static_assert(Record::valid(), "two fields in one record slot, or a slot outside the record");
 
+// An output step's scratch (kernels/block_forces.hpp, "Measurements"): one
+// block's entries' parts of the pair law, as PairContact's
+// (kernels/pair_contact.hpp), entry (row r, lane l) at r * kLanes + l.
+struct BlockParts {
+  AlignedVector<double> x, y, z, overlap, f_over_r;
+  std::vector<std::uint8_t> touching;
+};
+
 struct PackedParticles {
   std::vector<AlignedVector<double>> local;  // thread t's records: its share, then its ghosts
   AlignedVector<double> published[2];      // the exports' records, by step parity (Decomposition::export_begin)
   // The pair-force kernels' (kernels/block_forces.hpp, "Pair forces"):
   // thread t's pair forces (x, y, z, 0) by their slots (NeighbourList::pair_slot).
   std::vector<AlignedVector<double>> pair_force;
+  std::vector<BlockParts> parts;  // thread t's
 
   // Size each thread's records for `threads`, which this team built,
   // publish its exports from p into buffer `buffer`, the one the next force
@@ -118,6 +127,9 @@ struct PackedParticles {
   // could be the copy the linker keeps for the baseline engine too
   // (tests/check_isa_symbols).
   double* pair_forces_of_mine(std::size_t slots);
+  // The calling thread's BlockParts, with room for `entries` (out of line
+  // for the same reason).
+  BlockParts& parts_of_mine(std::size_t entries);
 
   // Particle i's record, from p.
   static void pack(const Particles& p, std::size_t i, double* __restrict to) {

@@ -198,13 +198,11 @@ void Engine::run(std::int64_t count, bool measure_last) {
                              measure ? &contacts_ : nullptr, mine.force_pass.pass());
       if (!measure) mine.force_pass.timed(omp_get_wtime() - start);  // a measuring pass does more
       mark(&PassSeconds::forces);
-      if (measure) step_barrier_.wait(team);  // the measurement read the other shares' particles
-      mark(&PassSeconds::waiting);
       // The force pass read only records the other threads published for
       // this step: a thread may move its own particles at once.
       mine.moved2[next] = integrate(state_.particles, list_, threads_, packed_, next, L, dt_, background_viscosity_,
                                     measure ? &velocity_ : nullptr, inv_mass_scale_at(state_.step + k));
-      // this thread's compute time, the measuring step's wait included: the measure of its speed
+      // this thread's compute time: the measure of its speed
       mine.busy += omp_get_wtime() - start;
       mark(&PassSeconds::integration);
       step_barrier_.wait(team);

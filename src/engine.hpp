@@ -55,7 +55,7 @@ struct PassSeconds {
   double neighbours = 0;   // rebuild checks; at a rebuild the Morton sort, lists, shares and records, its barriers included
   double forces = 0;       // the force pass: record refresh, forces (and at output steps the measurements)
   double integration = 0;  // the Verlet step and the exports' publishing
-  double waiting = 0;      // at the step's barrier (and an output step's second one)
+  double waiting = 0;      // at the step's barrier
   double total() const { return neighbours + forces + integration + waiting; }
 };
 

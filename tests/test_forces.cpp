@@ -79,6 +79,7 @@ TEST(ContactForces, MatchBruteForceThroughACompression) {
 // without prefetching the rows ahead, and with each pair's force computed
 // once where the path has pair forces (its sign flipped for the other
 // particle: exact).
+// And so are an output step's measurements (kernels/contact_forces.cpp).
 TEST(ContactForces, AreTheScalarPairLawSummedInListOrderToTheBit) {
   Packing pk;
   compress_to(pk.engine, pk.st, 0.66, -0.02);  // jammed: most entries are contacts
@@ -100,11 +101,14 @@ TEST(ContactForces, AreTheScalarPairLawSummedInListOrderToTheBit) {
       NeighbourList list;
       Decomposition threads;
       PackedParticles packed;
+      ContactMeasurements m;  // an output step's, too
 #pragma omp parallel num_threads(team)
       {
         rebuild_neighbours(p, L, skin, grid, list, threads, pass.pairs);
         packed.resize(p, threads, 0);
-        compute_contact_forces(packed, p, list, threads, law, L, dt, nullptr, pass);
+#pragma omp single
+        m.resize(p.size(), list.entries());
+        compute_contact_forces(packed, p, list, threads, law, L, dt, &m, pass);
       }
       std::size_t rows_of_four = 0, pair_left = 0, odd_rows = 0, ghosts = 0;  // every path of the kernel must run
       const std::vector<std::uint32_t>& rows_at = pass.pairs ? list.half_block_offset : list.block_offset;
@@ -125,7 +129,8 @@ TEST(ContactForces, AreTheScalarPairLawSummedInListOrderToTheBit) {
       }
       std::size_t touching = 0;
       for (std::size_t i = 0; i < p.size(); ++i) {
-        double f[3] = {0, 0, 0};
+        double f[3] = {0, 0, 0}, w[6] = {0, 0, 0, 0, 0, 0}, energy = 0, overlap_sum = 0, overlap_max = 0;
+        std::uint32_t contacts = 0;
         for (std::uint32_t e = list.offset[i]; e < list.offset[i + 1]; ++e) {
           const std::uint32_t j = list.neighbour[e];
           const PairContact c = pair_contact(p.sx[i], p.sy[i], p.sz[i], p.dsx[i], p.dsy[i], p.dsz[i], 0.5 * p.diameter[i],
@@ -135,10 +140,25 @@ TEST(ContactForces, AreTheScalarPairLawSummedInListOrderToTheBit) {
           f[0] += c.f_over_r * c.x;
           f[1] += c.f_over_r * c.y;
           f[2] += c.f_over_r * c.z;
+          ASSERT_EQ(m.in_contact[e], c.touching) << "entry " << e;
+          if (!c.touching) continue;
+          const double h = 0.5 * c.f_over_r;
+          const double terms[6] = {h * c.x * c.x, h * c.y * c.y, h * c.z * c.z, h * c.x * c.y, h * c.x * c.z, h * c.y * c.z};
+          for (int k = 0; k < 6; ++k) w[k] += terms[k];
+          energy += 0.25 * law.stiffness * c.overlap * c.overlap;
+          overlap_sum += c.overlap;
+          overlap_max = std::max(overlap_max, c.overlap);
+          ++contacts;
         }
-        ASSERT_EQ(std::bit_cast<std::uint64_t>(p.fx[i]), std::bit_cast<std::uint64_t>(f[0])) << "particle " << i;
-        ASSERT_EQ(std::bit_cast<std::uint64_t>(p.fy[i]), std::bit_cast<std::uint64_t>(f[1])) << "particle " << i;
-        ASSERT_EQ(std::bit_cast<std::uint64_t>(p.fz[i]), std::bit_cast<std::uint64_t>(f[2])) << "particle " << i;
+        const auto bits = [](double x) { return std::bit_cast<std::uint64_t>(x); };
+        ASSERT_EQ(bits(p.fx[i]), bits(f[0])) << "particle " << i;
+        ASSERT_EQ(bits(p.fy[i]), bits(f[1])) << "particle " << i;
+        ASSERT_EQ(bits(p.fz[i]), bits(f[2])) << "particle " << i;
+        for (int k = 0; k < 6; ++k) ASSERT_EQ(bits(m.virial[k][i]), bits(w[k])) << "particle " << i << ", virial " << k;
+        ASSERT_EQ(bits(m.energy[i]), bits(energy)) << "particle " << i;
+        ASSERT_EQ(bits(m.overlap_sum[i]), bits(overlap_sum)) << "particle " << i;
+        ASSERT_EQ(bits(m.overlap_max[i]), bits(overlap_max)) << "particle " << i;
+        ASSERT_EQ(m.contacts[i], contacts) << "particle " << i;
       }
       EXPECT_GT(touching, 3 * p.size()) << "too few contacts checked";
     }
