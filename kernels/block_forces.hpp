@@ -79,7 +79,7 @@ inline void prefetch_rows(const double* records, const std::uint32_t* sliced, st
                           std::uint32_t until) {
   const std::uint32_t from = e + kPrefetchRows * NeighbourList::kLanes, to = from + rows * NeighbourList::kLanes;
   if (to > until) return;
-  for (std::uint32_t k = from; k < to; ++k) __builtin_prefetch(records + std::size_t{Record::kFields} * sliced[k]);
+  for (std::uint32_t k = from; k < to; ++k) __builtin_prefetch(records + sliced[k]);
 }
 
 }  // namespace

@@ -21,13 +21,13 @@ namespace {
 
 constexpr std::uint32_t kLanes = NeighbourList::kLanes;
 
-// Fields of the records index[0..3] (8 doubles each), one lane per record:
+// Fields of the records at offset[0..3] (sliced entries: NeighbourList), one lane per record:
 // field[f] lane l = field f of record l. Fields 2k and 2k+1 come from one
 // 16-byte load per record: records 0 and 2 in one register, 1 and 3 in
 // another, then unpacked.
-inline void load_fields(const double* records, const std::uint32_t* index, __m256d field[8]) {
+inline void load_fields(const double* records, const std::uint32_t* offset, __m256d field[8]) {
   const double* r[4];
-  for (int l = 0; l < 4; ++l) r[l] = records + std::size_t{Record::kFields} * index[l];
+  for (int l = 0; l < 4; ++l) r[l] = records + offset[l];
   for (int f = 0; f < 8; f += 2) {
     const __m256d a = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_load_pd(r[0] + f)), _mm_load_pd(r[2] + f), 1);
     const __m256d b = _mm256_insertf128_pd(_mm256_castpd128_pd256(_mm_load_pd(r[1] + f)), _mm_load_pd(r[3] + f), 1);
@@ -72,9 +72,10 @@ inline void add_rows(const __m256d own[2][8], const LaneConstants<Avx2>& c, cons
 // particles), spare lanes copying lane 0, into fields[half][0..7].
 inline void load_own(const double* records, const std::uint32_t* lane, std::size_t share_begin,
                      __m256d fields[2][8]) {
-  std::uint32_t own[kLanes];  // record indices
+  std::uint32_t own[kLanes];  // record offsets
   for (std::uint32_t l = 0; l < kLanes; ++l)
-    own[l] = static_cast<std::uint32_t>((lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0]) - share_begin);
+    own[l] = static_cast<std::uint32_t>(
+        Record::kFields * ((lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0]) - share_begin));
   load_fields(records, own, fields[0]);
   load_fields(records, own + kLanes / 2, fields[1]);
 }

@@ -29,10 +29,10 @@ constexpr std::uint32_t kLanes = NeighbourList::kLanes;
 // chains interleave (kernels/lane_law.hpp, which also keeps the forces the
 // portable kernel's bits: tests/test_forces.cpp).
 
-// The 8 records of index[0..7], transposed into fields.
-inline void load_fields(const double* records, const std::uint32_t* index, __m512d field[8]) {
+// The 8 records at offset[0..7] (sliced entries: NeighbourList), transposed into fields.
+inline void load_fields(const double* records, const std::uint32_t* offset, __m512d field[8]) {
   for (std::uint32_t l = 0; l < kLanes; ++l)
-    field[l] = _mm512_load_pd(records + std::size_t{Record::kFields} * index[l]);
+    field[l] = _mm512_load_pd(records + offset[l]);
   transpose8(field);
 }
 
@@ -74,9 +74,10 @@ inline LaneConstants<Avx512> lane_constants(const ForceConstants& constants) {
 // The fields of the particles of a block's lanes (lane: its kLanes
 // particles), spare lanes copying lane 0.
 inline void load_own(const double* records, const std::uint32_t* lane, std::size_t share_begin, __m512d fields[8]) {
-  std::uint32_t own[kLanes];  // record indices
+  std::uint32_t own[kLanes];  // record offsets
   for (std::uint32_t l = 0; l < kLanes; ++l)
-    own[l] = static_cast<std::uint32_t>((lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0]) - share_begin);
+    own[l] = static_cast<std::uint32_t>(
+        Record::kFields * ((lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0]) - share_begin));
   load_fields(records, own, fields);
 }
 

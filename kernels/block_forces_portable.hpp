@@ -33,7 +33,7 @@ void law_over_rows(const double* records, const std::uint32_t* lane, std::size_t
     prefetch_rows(records, js, e, rows, prefetch_until);
 #pragma omp simd aligned(tx, ty, tz : 64)
     for (std::uint32_t l = 0; l < rows * kLanes; ++l) {
-      const std::size_t j = std::size_t{Record::kFields} * js[e + l];
+      const std::size_t j = js[e + l];
       const PairContact pc =
           pair_contact(own[Record::sx][l], own[Record::sy][l], own[Record::sz][l], own[Record::dsx][l],
                        own[Record::dsy][l], own[Record::dsz][l], 0.5 * own[Record::diameter][l], r[j + Record::sx],
@@ -112,7 +112,7 @@ void block_parts(const double* records, const NeighbourList& list, std::size_t b
     const std::uint32_t own = lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0];
     const double* i = records + std::size_t{Record::kFields} * (own - share_begin);
     for (std::uint32_t e = begin + l; e < end; e += kLanes) {
-      const double* j = records + std::size_t{Record::kFields} * list.built_sliced[e];
+      const double* j = records + list.built_sliced[e];
       const PairContact pc = pair_contact(i[Record::sx], i[Record::sy], i[Record::sz], i[Record::dsx], i[Record::dsy],
                                           i[Record::dsz], 0.5 * i[Record::diameter], j[Record::sx], j[Record::sy],
                                           j[Record::sz], j[Record::dsx], j[Record::dsy], j[Record::dsz],

@@ -30,7 +30,8 @@ void near_masks(const double* records, const NeighbourList& list, std::size_t b,
   load_own(records, lane, share_begin, own);
   alignas(32) std::uint32_t self[kLanes];
   for (std::uint32_t l = 0; l < kLanes; ++l)
-    self[l] = static_cast<std::uint32_t>((lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0]) - share_begin);
+    self[l] = static_cast<std::uint32_t>(
+        Record::kFields * ((lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0]) - share_begin));
   const __m256i selves = _mm256_load_si256(reinterpret_cast<const __m256i*>(self));
   const __m512d half = _mm512_set1_pd(0.5), box = _mm512_set1_pd(L), widen = _mm512_set1_pd(1 + 1e-6);
   const __m512d own_reach = _mm512_add_pd(_mm512_mul_pd(half, own[Record::diameter]), _mm512_set1_pd(near_skin));
@@ -58,10 +59,10 @@ void near_masks(const double* records, const NeighbourList& list, std::size_t b,
   constexpr std::uint32_t kLanes = NeighbourList::kLanes, F = Record::kFields;
   const std::uint32_t* lane = list.built_lane_particle.data() + b * kLanes;
   alignas(64) double sx[kLanes], sy[kLanes], sz[kLanes], reach[kLanes];
-  alignas(32) std::uint32_t self[kLanes];  // record indices; spare lanes copy lane 0, whose entries they hold
+  alignas(32) std::uint32_t self[kLanes];  // record offsets; spare lanes copy lane 0, whose entries they hold
   for (std::uint32_t l = 0; l < kLanes; ++l) {
-    self[l] = static_cast<std::uint32_t>((lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0]) - share_begin);
-    const double* own = records + std::size_t{F} * self[l];
+    self[l] = static_cast<std::uint32_t>(F * ((lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0]) - share_begin));
+    const double* own = records + self[l];
     sx[l] = own[Record::sx], sy[l] = own[Record::sy], sz[l] = own[Record::sz];
     reach[l] = 0.5 * own[Record::diameter] + near_skin;
   }
@@ -71,7 +72,7 @@ void near_masks(const double* records, const NeighbourList& list, std::size_t b,
     std::uint32_t bits = 0;
 #pragma omp simd reduction(| : bits)
     for (std::uint32_t l = 0; l < kLanes; ++l) {
-      const std::size_t j = std::size_t{F} * js[e + l];
+      const std::size_t j = js[e + l];
       const double dx = sx[l] - r[j + Record::sx], dy = sy[l] - r[j + Record::sy], dz = sz[l] - r[j + Record::sz];
       const double x = L * (dx - __builtin_rint(dx)), y = L * (dy - __builtin_rint(dy));
       const double z = L * (dz - __builtin_rint(dz));

@@ -76,9 +76,9 @@ void keep_near(const PackedParticles& packed, const Particles& p, double L, doub
       const std::uint32_t k = order[m], rows = count[order[m - m % kLanes]];  // the block's longest
       const std::uint32_t i = list.built_lane_particle[lane0 + k];
       list.lane_particle[lane0 + m] = i;
-      // padding as the build's: the particle itself, lane 0's in a spare lane
+      // padding as the build's: the particle's own record, lane 0's in a spare lane
       const std::uint32_t pad = static_cast<std::uint32_t>(
-          (i != no ? i : list.built_lane_particle[lane0 + order[m - m % kLanes]]) - mine.begin);
+          Record::kFields * ((i != no ? i : list.built_lane_particle[lane0 + order[m - m % kLanes]]) - mine.begin));
       const std::size_t out = list.block_offset[b] + m % kLanes;
       for (std::uint32_t r = 0; r < rows; ++r) {
         const bool entry = r < count[k];

@@ -238,7 +238,7 @@ void slice_pairs(std::size_t n, NeighbourList& list, ThreadShare mine) {
   }
 }
 
-// Phase 4: the share's sliced entries into this thread's record indices,
+// Phase 4: the share's sliced entries into this thread's record offsets,
 // collecting its ghosts in the order they first appear.
 void remap_to_records(std::size_t n, std::size_t team, NeighbourList& list, Decomposition& threads, ThreadShare mine) {
   constexpr std::uint32_t kLanes = NeighbourList::kLanes;
@@ -251,20 +251,20 @@ void remap_to_records(std::size_t n, std::size_t team, NeighbourList& list, Deco
   for (std::uint32_t e = list.block_offset[first_block]; e < list.block_offset[last_block]; ++e) {
     const std::uint32_t j = list.sliced[e];
     if (j >= mine.begin && j < mine.end) {
-      list.sliced[e] = static_cast<std::uint32_t>(j - mine.begin);
+      list.sliced[e] = static_cast<std::uint32_t>(Record::kFields * (j - mine.begin));
       continue;
     }
     if (slot[j] == 0) {
       ghosts.push_back(j);
       slot[j] = static_cast<std::uint32_t>(ghosts.size());
     }
-    list.sliced[e] = static_cast<std::uint32_t>(mine.size() + slot[j] - 1);
+    list.sliced[e] = static_cast<std::uint32_t>(Record::kFields * (mine.size() + slot[j] - 1));
   }
   if (list.pairs)  // every half-list entry is some full-list entry: its ghost has its slot
     for (std::uint32_t e = list.half_block_offset[first_block]; e < list.half_block_offset[last_block]; ++e) {
       const std::uint32_t j = list.half_sliced[e];
-      list.half_sliced[e] = static_cast<std::uint32_t>(j >= mine.begin && j < mine.end ? j - mine.begin
-                                                                                      : mine.size() + slot[j] - 1);
+      list.half_sliced[e] = static_cast<std::uint32_t>(
+          Record::kFields * (j >= mine.begin && j < mine.end ? j - mine.begin : mine.size() + slot[j] - 1));
     }
   for (std::uint32_t j : ghosts) slot[j] = 0;  // (zeroing all n entries was O(n) per thread)
 #pragma omp barrier

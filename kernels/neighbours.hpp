@@ -40,9 +40,11 @@ struct NeighbourList {
   // (r = 0 adds nothing). Each particle's sum order is still its list order.
   // The force pass runs over rows [block_offset[b], row_end[b]): all of
   // them as built, the near rows' after keep_near (below).
-  // Entries index the records of the thread that owns the block
-  // (kernels/packed_particles.hpp): i - share.begin for a particle i of its
-  // share, share.size() + g for its ghost g (kernels/decomposition.hpp).
+  // Entries are offsets into the records of the thread that owns the block
+  // (kernels/packed_particles.hpp), in doubles: Record::kFields times the
+  // record's index, i - share.begin for a particle i of its share,
+  // share.size() + g for its ghost g (kernels/decomposition.hpp). (An index
+  // took a shift per lane before each load: 2.5% of the force pass.)
   static constexpr std::uint32_t kLanes = 8;
   static constexpr std::uint32_t kWindow = 64;
   static constexpr std::uint32_t kNoParticle = ~std::uint32_t{0};

@@ -102,7 +102,7 @@ TEST(NearRows, KeepEveryPairWithinTheirSkinInListOrderAndTheBuiltRowsBits) {
               const std::uint32_t i = list.lane_particle[b * NeighbourList::kLanes + l];
               if (i == NeighbourList::kNoParticle) continue;
               for (std::uint32_t e = list.block_offset[b] + l; e < list.row_end[b]; e += NeighbourList::kLanes) {
-                const std::uint32_t r = list.sliced[e];
+                const std::uint32_t r = list.sliced[e] / Record::kFields;
                 const std::size_t j = r < mine.size() ? mine.begin + r : ghosts[r - mine.size()];
                 if (j != i) rows[i].push_back(static_cast<std::uint32_t>(j));  // else padding
               }
