@@ -111,7 +111,7 @@ double run_bench(const Profile& profile, const BenchOptions& o) {
                                     : prepared_state(profile, o.phi, o.state);
   const double phi = solid_volume(prepared.particles) / std::pow(prepared.box_length(profile.dt()), 3);
   const fs::path cache = fs::temp_directory_path() / "jamdem-bench";
-  std::vector<double> rates;
+  std::vector<double> rates, whole_rates;  // the steps', and the run's (setup and closing checkpoint included)
   RunResult res;
   for (int r = 0; r < o.repeat; ++r) {
     const fs::path run = cache / ("timed-" + std::to_string(::getpid()));
@@ -123,11 +123,17 @@ double run_bench(const Profile& profile, const BenchOptions& o) {
       fs::rename(run, o.keep);
     }
     fs::remove_all(run);
-    rates.push_back(res.particle_steps_per_second);
-    std::printf("repetition %d: %.4g particle-steps/s\n", r + 1, res.particle_steps_per_second);
+    const double steps_seconds = res.wall_seconds - res.setup_seconds - res.closing_checkpoint_seconds;
+    rates.push_back(static_cast<double>(res.steps) * static_cast<double>(profile.scene.particles) / steps_seconds);
+    whole_rates.push_back(res.particle_steps_per_second);
+    std::printf("repetition %d: %.4g particle-steps/s (setup %.1f ms, closing checkpoint %.1f ms, with them %.4g)\n",
+                r + 1, rates.back(), 1e3 * res.setup_seconds, 1e3 * res.closing_checkpoint_seconds, whole_rates.back());
   }
-  std::sort(rates.begin(), rates.end());
-  const double median = rates[rates.size() / 2];
+  const auto median_of = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+  };
+  const double median = median_of(rates);
   const int threads = omp_get_max_threads();
   const double N = static_cast<double>(profile.scene.particles);
   // XXXS, phi 0.60 -> 0.70 at this dt: steps = ln(0.7/0.6) / (|edot_v| dt).
@@ -152,6 +158,9 @@ double run_bench(const Profile& profile, const BenchOptions& o) {
               "neighbours' records on %d\n",
               res.pair_force_threads, threads, res.prefetching_threads);
   std::printf("particle-steps/s: %.4g\n", median);
+  std::printf("particle-steps/s with the run's setup and closing checkpoint: %.4g (the last repetition's: %.1f and "
+              "%.1f ms)\n",
+              median_of(whole_rates), 1e3 * res.setup_seconds, 1e3 * res.closing_checkpoint_seconds);
   std::printf("ns per particle-step per core: %.2f\n", 1e9 * threads / median);
   std::printf("projected XXXS campaign (phi 0.60 -> 0.70, %.3g steps) at this N: %.1f h\n", xxxs_steps,
               xxxs_steps * N / median / 3600);

@@ -4,6 +4,12 @@
 // rate S or the profile's rate if faster) and cached as a checkpoint; then a
 // production-like stretch of compression at the profile's rate, with series
 // output and checkpoints at the profile's cadence, is timed several times.
+// Its particle-steps/s are the steps', as LAMMPS's Loop time is: the run's
+// setup (the engine's first list build, with its memory's first touch) and
+// the checkpoint that closes the run are timed and printed beside them, and
+// the rate with them too. A campaign pays them once a run (and a
+// checkpoint every output.checkpoint_every_s), not once a second as a
+// 2500-step stretch at N = 27000 does.
 // An explicit prepared state (--state) may come from another dt: its
 // velocities are carried over (ds scales with dt), so one prepared state
 // serves a whole speed-accuracy scan.

@@ -122,7 +122,10 @@ class Driver::Impl {
       else
         enter(static_cast<Phase>(static_cast<int>(st_.phase) + 1));
     }
+    const auto closing = Clock::now();
     checkpoint();
+    r.closing_checkpoint_seconds = seconds_since(closing);
+    r.setup_seconds = engine_.setup_seconds();
     r.steps = st_.step - first_step;
     r.rows = series_.rows();
     // The dynamics' lists and, for quasi-static legs, the minimiser's own.

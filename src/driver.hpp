@@ -36,6 +36,9 @@ struct RunResult {
   // the driver's own output (rows, events, snapshots, flushes) and checkpoints.
   std::vector<PassSeconds> passes;
   double output_seconds = 0, checkpoint_seconds = 0;
+  // Of wall_seconds: the engine's first list build (Engine::setup_seconds;
+  // 0 when the run took none) and the checkpoint that closes the run.
+  double setup_seconds = 0, closing_checkpoint_seconds = 0;
 };
 
 // Let the thread count follow a shared machine (src/thread_tuner.hpp): for

@@ -171,6 +171,8 @@ void Engine::run(std::int64_t count, bool measure_last) {
         // the build's first barrier, so every thread reads the same.
         const bool half_lists = std::any_of(tallies_.begin(), tallies_.begin() + team,
                                             [](const ThreadTally& t) { return t.force_pass.may_use_pairs(); });
+        const bool first_build = list_.builds == 0;
+        const double build_start = omp_get_wtime();
         rebuild_neighbours(state_.particles, L, skin, grid_, list_, threads_, half_lists, &busy);
         mine.force_pass.begin_due_trial();
         mine.busy = 0;
@@ -180,6 +182,7 @@ void Engine::run(std::int64_t count, bool measure_last) {
         {
           contacts_.resize(state_.particles.size(), list_.entries());
           rows_at_step_ = state_.step + k;
+          if (first_build) setup_seconds_ = omp_get_wtime() - build_start;
         }
         moved2 = 0;
         if (renew && near_skin < skin) keep_near(packed_, state_.particles, L, near_skin, list_, threads_);

@@ -95,6 +95,10 @@ class Engine {
   // reads a step; no bit changes); pass_seconds() holds the sums, a thread each.
   void time_passes(bool on) { time_passes_ = on; }
   std::vector<PassSeconds> pass_seconds() const;
+  // The wall seconds of this engine's first list build, its memory's first
+  // touch included (0 before it): the run's setup, which LAMMPS's Loop time,
+  // for one, leaves out (jamdem bench).
+  double setup_seconds() const { return setup_seconds_; }
 
  private:
   State& state_;
@@ -123,6 +127,7 @@ class Engine {
     ForcePassChoice force_pass;  // how its force pass goes
   };
   bool time_passes_ = false;
+  double setup_seconds_ = 0;
   std::vector<ThreadTally> tallies_;
   double largest_moved2(int team, int parity) const;
 };
