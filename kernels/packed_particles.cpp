@@ -45,7 +45,8 @@ void PackedParticles::refresh_ghosts(const Decomposition& threads, int buffer) {
 
 double* PackedParticles::pair_forces_of_mine(std::size_t slots) {
   AlignedVector<double>& mine = pair_force[static_cast<std::size_t>(omp_get_thread_num())];
-  if (mine.size() != 4 * slots) mine.assign(4 * slots, 0.0);
+  if (mine.size() < 4 * slots) mine.resize(4 * slots);
+  std::fill_n(mine.data() + 4 * (slots - 1), 4, 0.0);
   return mine.data();
 }
 

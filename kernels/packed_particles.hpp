@@ -121,8 +121,11 @@ struct PackedParticles {
   // The calling thread's records, indexed as its sliced list entries are.
   const double* records() const { return local[static_cast<std::size_t>(omp_get_thread_num())].data(); }
   double* records_of_mine() { return local[static_cast<std::size_t>(omp_get_thread_num())].data(); }
-  // The calling thread's pair forces, `slots` of them, zero when first
-  // sized. Out of line, in the baseline code, like every std::vector member
+  // The calling thread's pair forces, `slots` of them, the last zero (the
+  // padding's: the pass writes every other slot before it reads it). Grown
+  // only: assigned afresh whenever the slot count changed, the buffer's
+  // pages were faulted in and zeroed again at every build of a trial of
+  // pair forces (src/force_pass_choice.hpp). Out of line, in the baseline code, like every std::vector member
   // the kernels call: an instantiation compiled into an ISA path's objects
   // could be the copy the linker keeps for the baseline engine too
   // (tests/check_isa_symbols).
