@@ -157,8 +157,9 @@ inline void store_parts_rows(const __m512d own[8], const LaneConstants<Avx512>& 
                              BlockParts& parts) {
   __m512d j[R][8];
   for (int u = 0; u < R; ++u) load_fields(records, built_sliced + e + u * kLanes, j[u]);
+  using Reg = Avx512::Reg;
   lane_parts<Avx512, R>([&](int) { return own; }, j, c,
-                        [&](int u, __m512d x, __m512d y, __m512d z, __m512d overlap, __m512d f_over_r, __mmask8 touching) {
+                        [&](int u, Reg x, Reg y, Reg z, Reg overlap, Reg f_over_r, __mmask8 touching) {
                           const std::size_t at = e - begin + u * kLanes;
                           _mm512_store_pd(parts.x.data() + at, x);
                           _mm512_store_pd(parts.y.data() + at, y);

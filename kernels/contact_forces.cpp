@@ -21,14 +21,16 @@ namespace jamdem::JAMDEM_ISA_NS {
 
 namespace {
 
-// An output step's sums over each particle's contacts, in its list order:
-// block by block of the build's rows, whose row r of a lane is entry r of its
-// particle's list, the pair law's parts from the path's vector kernel, then
-// summed as pair_contact's (the same bits as that loop over p's particles,
-// which took 2.5 ms a row on one thread of two at N = 27000: bench/README.md,
-// step 25).
+// An output step's force pass: the forces and the sums over each particle's
+// contacts, in its list order, block by block of the build's rows, whose row
+// r of a lane is entry r of its particle's list: the pair law's parts from
+// the path's vector kernel, then summed as pair_contact's (the same bits as
+// that loop over p's particles, which took 2.5 ms a row on one thread of two
+// at N = 27000: bench/README.md, step 25). The forces are the force pass's
+// bits: the entries the rows in use leave out, and those that do not touch,
+// add exact zeros there.
 void measure_contacts(const double* records, PackedParticles& packed, const NeighbourList& list, ThreadShare mine,
-                      const ForceConstants& constants, ContactMeasurements* m) {
+                      const ForceConstants& constants, ContactMeasurements* m, Particles& p) {
   for (std::size_t b = mine.first_unit(kLanes); b < mine.last_unit(kLanes); ++b) {
     const std::uint32_t begin = list.block_offset[b];
     BlockParts& parts = packed.parts_of_mine(list.block_offset[b + 1] - begin);
@@ -36,7 +38,7 @@ void measure_contacts(const double* records, PackedParticles& packed, const Neig
     for (std::uint32_t l = 0; l < kLanes; ++l) {
       const std::uint32_t i = list.built_lane_particle[b * kLanes + l];
       if (i == NeighbourList::kNoParticle) continue;
-      double w[6] = {0, 0, 0, 0, 0, 0};
+      double f[3] = {0, 0, 0}, w[6] = {0, 0, 0, 0, 0, 0};
       double energy = 0, overlap_sum = 0, overlap_max = 0;
       std::uint32_t contacts = 0;
       for (std::uint32_t r = 0; r < list.offset[i + 1] - list.offset[i]; ++r) {
@@ -44,6 +46,9 @@ void measure_contacts(const double* records, PackedParticles& packed, const Neig
         m->in_contact[list.offset[i] + r] = parts.touching[at];
         if (!parts.touching[at]) continue;
         const double x = parts.x[at], y = parts.y[at], z = parts.z[at], overlap = parts.overlap[at];
+        f[0] += parts.f_over_r[at] * x;
+        f[1] += parts.f_over_r[at] * y;
+        f[2] += parts.f_over_r[at] * z;
         const double h = 0.5 * parts.f_over_r[at];
         w[0] += h * x * x;
         w[1] += h * y * y;
@@ -56,6 +61,7 @@ void measure_contacts(const double* records, PackedParticles& packed, const Neig
         overlap_max = std::max(overlap_max, overlap);
         ++contacts;
       }
+      p.fx[i] = f[0], p.fy[i] = f[1], p.fz[i] = f[2];
       for (int c = 0; c < 6; ++c) m->virial[c][i] = w[c];
       m->energy[i] = energy;
       m->overlap_sum[i] = overlap_sum;
@@ -83,7 +89,9 @@ void compute_contact_forces(PackedParticles& packed, Particles& p, const Neighbo
   const ThreadShare mine = threads.this_thread();
   const double* records = packed.records();
   const std::size_t first = mine.first_unit(kLanes), last = mine.last_unit(kLanes);
-  if (pass.pairs && list.pairs) {
+  if (measure) {
+    measure_contacts(records, packed, list, mine, constants, measure, p);
+  } else if (pass.pairs && list.pairs) {
     // The thread's own pair forces: it reads only those it wrote
     // (neighbours.hpp), so it needs no other thread to have got as far.
     double* pair_force = packed.pair_forces_of_mine(list.half_entries(mine) + std::size_t{1});  // the last stays zero
@@ -103,7 +111,6 @@ void compute_contact_forces(PackedParticles& packed, Particles& p, const Neighbo
     const std::uint32_t prefetch_until = pass.prefetch ? list.block_offset[last] : 0;
     for (std::size_t b = first; b < last; ++b) block_forces(records, list, b, mine.begin, constants, prefetch_until, p);
   }
-  if (measure) measure_contacts(records, packed, list, mine, constants, measure);
 }
 
 void near_rows_of_block(const double* records, const NeighbourList& list, std::size_t b, std::size_t share_begin,

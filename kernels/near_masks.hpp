@@ -61,7 +61,8 @@ void near_masks(const double* records, const NeighbourList& list, std::size_t b,
   alignas(64) double sx[kLanes], sy[kLanes], sz[kLanes], reach[kLanes];
   alignas(32) std::uint32_t self[kLanes];  // record offsets; spare lanes copy lane 0, whose entries they hold
   for (std::uint32_t l = 0; l < kLanes; ++l) {
-    self[l] = static_cast<std::uint32_t>(F * ((lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0]) - share_begin));
+    self[l] =
+        static_cast<std::uint32_t>(F * ((lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0]) - share_begin));
     const double* own = records + self[l];
     sx[l] = own[Record::sx], sy[l] = own[Record::sy], sz[l] = own[Record::sz];
     reach[l] = 0.5 * own[Record::diameter] + near_skin;

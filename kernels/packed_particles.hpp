@@ -125,10 +125,10 @@ struct PackedParticles {
   // padding's: the pass writes every other slot before it reads it). Grown
   // only: assigned afresh whenever the slot count changed, the buffer's
   // pages were faulted in and zeroed again at every build of a trial of
-  // pair forces (src/force_pass_choice.hpp). Out of line, in the baseline code, like every std::vector member
-  // the kernels call: an instantiation compiled into an ISA path's objects
-  // could be the copy the linker keeps for the baseline engine too
-  // (tests/check_isa_symbols).
+  // pair forces (src/force_pass_choice.hpp). Out of line, in the baseline
+  // code, like every std::vector member the kernels call: an instantiation
+  // compiled into an ISA path's objects could be the copy the linker keeps
+  // for the baseline engine too (tests/check_isa_symbols).
   double* pair_forces_of_mine(std::size_t slots);
   // The calling thread's BlockParts, with room for `entries` (out of line
   // for the same reason).

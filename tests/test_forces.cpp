@@ -79,7 +79,8 @@ TEST(ContactForces, MatchBruteForceThroughACompression) {
 // without prefetching the rows ahead, and with each pair's force computed
 // once where the path has pair forces (its sign flipped for the other
 // particle: exact).
-// And so are an output step's measurements (kernels/contact_forces.cpp).
+// And so are an output step's pass, its forces and its measurements
+// (kernels/contact_forces.cpp).
 TEST(ContactForces, AreTheScalarPairLawSummedInListOrderToTheBit) {
   Packing pk;
   compress_to(pk.engine, pk.st, 0.66, -0.02);  // jammed: most entries are contacts
@@ -101,13 +102,19 @@ TEST(ContactForces, AreTheScalarPairLawSummedInListOrderToTheBit) {
       NeighbourList list;
       Decomposition threads;
       PackedParticles packed;
-      ContactMeasurements m;  // an output step's, too
+      ContactMeasurements m;  // an output step's pass, too, which takes its forces from its own parts
+      AlignedVector<double> fx, fy, fz;  // the pass's, without measurements
 #pragma omp parallel num_threads(team)
       {
         rebuild_neighbours(p, L, skin, grid, list, threads, pass.pairs);
         packed.resize(p, threads, 0);
+        compute_contact_forces(packed, p, list, threads, law, L, dt, nullptr, pass);
+#pragma omp barrier
 #pragma omp single
-        m.resize(p.size(), list.entries());
+        {
+          fx = p.fx, fy = p.fy, fz = p.fz;
+          m.resize(p.size(), list.entries());
+        }
         compute_contact_forces(packed, p, list, threads, law, L, dt, &m, pass);
       }
       std::size_t rows_of_four = 0, pair_left = 0, odd_rows = 0, ghosts = 0;  // every path of the kernel must run
@@ -143,7 +150,8 @@ TEST(ContactForces, AreTheScalarPairLawSummedInListOrderToTheBit) {
           ASSERT_EQ(m.in_contact[e], c.touching) << "entry " << e;
           if (!c.touching) continue;
           const double h = 0.5 * c.f_over_r;
-          const double terms[6] = {h * c.x * c.x, h * c.y * c.y, h * c.z * c.z, h * c.x * c.y, h * c.x * c.z, h * c.y * c.z};
+          const double terms[6] = {h * c.x * c.x, h * c.y * c.y, h * c.z * c.z,
+                                   h * c.x * c.y, h * c.x * c.z, h * c.y * c.z};
           for (int k = 0; k < 6; ++k) w[k] += terms[k];
           energy += 0.25 * law.stiffness * c.overlap * c.overlap;
           overlap_sum += c.overlap;
@@ -151,9 +159,12 @@ TEST(ContactForces, AreTheScalarPairLawSummedInListOrderToTheBit) {
           ++contacts;
         }
         const auto bits = [](double x) { return std::bit_cast<std::uint64_t>(x); };
-        ASSERT_EQ(bits(p.fx[i]), bits(f[0])) << "particle " << i;
-        ASSERT_EQ(bits(p.fy[i]), bits(f[1])) << "particle " << i;
-        ASSERT_EQ(bits(p.fz[i]), bits(f[2])) << "particle " << i;
+        ASSERT_EQ(bits(fx[i]), bits(f[0])) << "particle " << i;
+        ASSERT_EQ(bits(fy[i]), bits(f[1])) << "particle " << i;
+        ASSERT_EQ(bits(fz[i]), bits(f[2])) << "particle " << i;
+        ASSERT_EQ(bits(p.fx[i]), bits(f[0])) << "particle " << i << ", measuring";
+        ASSERT_EQ(bits(p.fy[i]), bits(f[1])) << "particle " << i << ", measuring";
+        ASSERT_EQ(bits(p.fz[i]), bits(f[2])) << "particle " << i << ", measuring";
         for (int k = 0; k < 6; ++k) ASSERT_EQ(bits(m.virial[k][i]), bits(w[k])) << "particle " << i << ", virial " << k;
         ASSERT_EQ(bits(m.energy[i]), bits(energy)) << "particle " << i;
         ASSERT_EQ(bits(m.overlap_sum[i]), bits(overlap_sum)) << "particle " << i;
