@@ -35,7 +35,8 @@
 //                          std::size_t share_begin, const ForceConstants& constants,
 //                          std::uint32_t prefetch_until, double* pair_force, std::uint32_t first_slot);
 //   void sum_pair_forces(const NeighbourList& list, std::size_t b, const double* pair_force, Particles& p);
-// the first writes half block b's pair forces at their entries less
+// the first writes half block b's pair forces (its rows in use,
+// NeighbourList::half_row_begin/half_row_end) at their entries less
 // first_slot, the second sums block b's. The buffer (32 bytes a pair) can
 // outgrow the caches where the records fit in them, so each thread measures
 // which pays (src/force_pass_choice.hpp).

@@ -115,8 +115,8 @@ void pair_block_forces(const double* records, const NeighbourList& list, std::si
   load_own(records, list.half_lane_particle.data() + b * kLanes, share_begin, fields);
   const LaneConstants<Avx2> c = lane_constants(constants);
   const std::uint32_t* js = list.half_sliced.data();
-  std::uint32_t e = list.half_block_offset[b];
-  const std::uint32_t end = list.half_block_offset[b + 1];
+  std::uint32_t e = list.half_row_begin[b];
+  const std::uint32_t end = list.half_row_end[b];
   for (; e + 2 * kLanes <= end; e += 2 * kLanes)
     store_pair_rows<2>(fields, c, records, js, e, prefetch_until, pair_force, first_slot);
   if (e < end) store_pair_rows<1>(fields, c, records, js, e, prefetch_until, pair_force, first_slot);

@@ -80,7 +80,7 @@ void pair_block_forces(const double* records, const NeighbourList& list, std::si
                        const ForceConstants& constants, std::uint32_t prefetch_until, double* pair_force,
                        std::uint32_t first_slot) {
   law_over_rows(records, list.half_lane_particle.data() + b * kLanes, share_begin, list.half_sliced.data(),
-                list.half_block_offset[b], list.half_block_offset[b + 1], constants, prefetch_until,
+                list.half_row_begin[b], list.half_row_end[b], constants, prefetch_until,
                 [&](std::uint32_t e, std::uint32_t rows, const double* tx, const double* ty, const double* tz) {
                   double* out = pair_force + 4 * std::size_t{e - first_slot};
                   for (std::uint32_t l = 0; l < rows * kLanes; ++l)

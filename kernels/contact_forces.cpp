@@ -99,7 +99,7 @@ void compute_contact_forces(PackedParticles& packed, Particles& p, const Neighbo
     // in its own half list or in those of the particles of its share before
     // it (neighbours.hpp), mostly in the windows just before, still in cache.
     const std::uint32_t first_slot = list.half_block_offset[first];  // the entry of slot 0
-    const std::uint32_t prefetch_until = pass.prefetch ? list.half_block_offset[last] : 0;
+    const std::uint32_t prefetch_until = pass.prefetch && last > first ? list.half_row_end[last - 1] : 0;
     constexpr std::size_t kBlocks = NeighbourList::kWindow / kLanes;  // a window's
     for (std::size_t w = first; w < last; w += kBlocks) {
       const std::size_t w_end = std::min(last, w + kBlocks);

@@ -284,6 +284,12 @@ void keep_built_rows(const Particles& p, NeighbourList& list, ThreadShare mine) 
     list.built_sliced.resize(list.sliced.size());
     list.built_pair_slot.resize(list.pair_slot.size());
     list.built_lane_particle.resize(list.lane_particle.size());
+    if (list.pairs) {
+      list.half_row_begin.resize(list.half_block_offset.size() - 1);
+      list.half_row_end.resize(list.half_block_offset.size() - 1);
+      list.built_half_sliced.resize(list.half_sliced.size());
+      list.built_half_lane_particle.resize(list.half_lane_particle.size());
+    }
   }
   const auto copy = [](const auto& from, auto& to, std::size_t a, std::size_t b) {
     std::copy(from.begin() + a, from.begin() + b, to.begin() + a);
@@ -294,8 +300,15 @@ void keep_built_rows(const Particles& p, NeighbourList& list, ThreadShare mine) 
   const std::size_t first = mine.first_unit(kLanes), last = mine.last_unit(kLanes);
   std::copy(list.block_offset.begin() + first + 1, list.block_offset.begin() + last + 1, list.row_end.begin() + first);
   copy(list.sliced, list.built_sliced, list.block_offset[first], list.block_offset[last]);
-  if (list.pairs) copy(list.pair_slot, list.built_pair_slot, list.block_offset[first], list.block_offset[last]);
   copy(list.lane_particle, list.built_lane_particle, first * kLanes, last * kLanes);
+  if (list.pairs) {
+    copy(list.pair_slot, list.built_pair_slot, list.block_offset[first], list.block_offset[last]);
+    copy(list.half_block_offset, list.half_row_begin, first, last);
+    std::copy(list.half_block_offset.begin() + first + 1, list.half_block_offset.begin() + last + 1,
+              list.half_row_end.begin() + first);
+    copy(list.half_sliced, list.built_half_sliced, list.half_block_offset[first], list.half_block_offset[last]);
+    copy(list.half_lane_particle, list.built_half_lane_particle, first * kLanes, last * kLanes);
+  }
 }
 
 // Phase 7, by one thread: the rest of what the rebuild rule measures from.
@@ -312,19 +325,22 @@ void record_build(double L, std::size_t team, NeighbourList& list, Decomposition
 
 }  // namespace
 
-void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, NeighbourList& list,
-                        Decomposition& threads, bool half_lists, const std::vector<double>* busy) {
+double rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, NeighbourList& list,
+                          Decomposition& threads, bool half_lists, const std::vector<double>* busy) {
   const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
   sort_and_share(p, L, skin, grid, list, threads, team, half_lists, busy);
   const std::size_t n = p.size();
   const ThreadShare mine = threads.this_thread();
   list_in_rows(p, L, skin, grid, list, mine);
   slice_full_windows(n, list, mine);
+  const double start = omp_get_wtime();
   if (list.pairs) slice_pairs(n, list, mine);
+  const double half_list_seconds = list.pairs ? omp_get_wtime() - start : 0.0;
   remap_to_records(n, team, list, threads, mine);
   plan_exchange(n, threads);  // phase 5: exports and the ghosts' published records
   keep_built_rows(p, list, mine);
   record_build(L, team, list, threads);
+  return half_list_seconds;
 }
 
 }  // namespace jamdem

@@ -66,12 +66,18 @@ struct NeighbourList {
   // half_sliced of the pair's entry less the thread's first, with kPairSign
   // set where the force on this particle is that pair force negated (the
   // pair's entry is in j's half list); padding entries name the slot after
-  // the thread's last, which holds zero. Empty unless `pairs`.
+  // the thread's last, which holds zero. The pair kernels run over half
+  // block b's rows [half_row_begin[b], half_row_end[b]): its built rows
+  // [half_block_offset[b], half_block_offset[b + 1]) as built; after
+  // keep_near, the rows of the pairs some near row names, sliced again and
+  // packed to the front of the thread's (their slots renumbered to match).
+  // Empty unless `pairs`.
   static constexpr std::uint32_t kPairSign = std::uint32_t{1} << 31;
   bool pairs = false;
   std::vector<std::uint32_t> half_lane_particle;
   std::vector<std::uint32_t> half_block_offset;
   std::vector<std::uint32_t> half_sliced;
+  std::vector<std::uint32_t> half_row_begin, half_row_end;
   std::vector<std::uint32_t> pair_slot;
   std::vector<std::uint32_t> lane_of, half_lane_of;  // particle i's lane (block kLanes + lane) in each form
   // The half-list entries of a thread's share: its pair forces' slots, and the zero after them.
@@ -83,10 +89,11 @@ struct NeighbourList {
   AlignedVector<double> sx0, sy0, sz0;
   double box_at_build = 0;
   double skin = 0;
-  // Near rows (keep_near): the build's sliced rows, pair slots and lanes, to
-  // filter from again; the build's reduced positions, skin and box side;
-  // moved_since_build's per-thread maxima.
+  // Near rows (keep_near): the build's sliced rows, pair slots, lanes and
+  // half rows, to filter from again; the build's reduced positions, skin
+  // and box side; moved_since_build's per-thread maxima.
   std::vector<std::uint32_t> built_sliced, built_pair_slot, built_lane_particle;
+  std::vector<std::uint32_t> built_half_sliced, built_half_lane_particle;
   AlignedVector<double> built_sx0, built_sy0, built_sz0;
   double built_skin = 0, built_box = 0;
   std::vector<double> built_moved2;
@@ -115,9 +122,10 @@ struct NeighbourList {
 // the last build by the same team (split_shares). Which thread computes a
 // particle changes no bit of any result. With `half_lists`, where the ISA
 // path has pair forces, also the half lists and pair slots they need
-// (list.pairs says whether they were built).
-void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, NeighbourList& list,
-                        Decomposition& threads, bool half_lists, const std::vector<double>* busy = nullptr);
+// (list.pairs says whether they were built). Gives the seconds the calling
+// thread spent on the half lists (what only pair forces need).
+double rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, NeighbourList& list,
+                          Decomposition& threads, bool half_lists, const std::vector<double>* busy = nullptr);
 
 // Near rows: the built rows' entries whose pairs now lie within
 // near_skin, kept in their order, each block's rows as long as its
@@ -130,10 +138,12 @@ void rebuild_neighbours(Particles& p, double L, double skin, CellGrid& grid, Nei
 // moved_since_build(...)). The distances are the calling thread's records'
 // in `packed`, refreshed as for the force pass (PackedParticles::refresh);
 // p's positions become what the near rows' displacements are measured
-// from. The half lists stay the build's. Team functions, by
+// from. With half lists, the half rows keep the pairs that some near row
+// names, so that pair forces, too, run over thin rows; keep_near gives the
+// seconds the calling thread spent on those. Team functions, by
 // the team that built the list; each thread filters its own blocks.
-void keep_near(const PackedParticles& packed, const Particles& p, double L, double near_skin,
-               NeighbourList& list, const Decomposition& threads);
+double keep_near(const PackedParticles& packed, const Particles& p, double L, double near_skin,
+                 NeighbourList& list, const Decomposition& threads);
 // The largest reduced displacement since the build, max_i |s_i - s_i(build)|
 // (times L: the build's D), every thread the same.
 double moved_since_build(const Particles& p, NeighbourList& list, const Decomposition& threads);

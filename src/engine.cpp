@@ -173,8 +173,10 @@ void Engine::run(std::int64_t count, bool measure_last) {
                                             [](const ThreadTally& t) { return t.force_pass.may_use_pairs(); });
         const bool first_build = list_.builds == 0;
         const double build_start = omp_get_wtime();
-        rebuild_neighbours(state_.particles, L, skin, grid_, list_, threads_, half_lists, &busy);
+        const double half_list_seconds =
+            rebuild_neighbours(state_.particles, L, skin, grid_, list_, threads_, half_lists, &busy);
         mine.force_pass.begin_due_trial();
+        mine.force_pass.lists_made(true, list_.pairs, half_list_seconds);
         mine.busy = 0;
         packed_.resize(state_.particles, threads_, buffer);  // this team's records, its exports published
         records_ready = true;
@@ -185,10 +187,13 @@ void Engine::run(std::int64_t count, bool measure_last) {
           if (first_build) setup_seconds_ = omp_get_wtime() - build_start;
         }
         moved2 = 0;
-        if (renew && near_skin < skin) keep_near(packed_, state_.particles, L, near_skin, list_, threads_);
+        if (renew && near_skin < skin)
+          mine.force_pass.lists_made(false, list_.pairs,
+                                     keep_near(packed_, state_.particles, L, near_skin, list_, threads_));
       } else if (renew) {
         refresh_records();
-        keep_near(packed_, state_.particles, L, near_skin, list_, threads_);
+        mine.force_pass.lists_made(false, list_.pairs,
+                                   keep_near(packed_, state_.particles, L, near_skin, list_, threads_));
 #pragma omp single
         rows_at_step_ = state_.step + k;
         moved2 = 0;

@@ -73,6 +73,38 @@ TEST(ForcePassChoice, MeasuresAgainAndFollowsTheMachine) {
   EXPECT_EQ(kind(c.pass()), 1);
 }
 
+// The kinds with pair forces pay for their half lists and near half rows:
+// their builds' and filters' measured seconds for them, per pass at the
+// rate lists were made since the last choice.
+TEST(ForcePassChoice, PairForcesPayForTheirLists) {
+  const int trial = 4 * ForcePassChoice::kTrial;
+  const std::array<double, 4> pairs_faster{1.0e-3, 1.0e-3, 0.9e-3, 0.9e-3};
+  for (const double upkeep : {0.2e-3, 0.05e-3}) {  // a pass's worth, dearer and cheaper than the 0.1e-3 they save
+    ForcePassChoice c(4);
+    c.lists_made(true, true, trial * upkeep / 5);  // the run's first build, and four filters in the trial
+    for (int k = 0; k < trial; ++k) {
+      if (k == 20 || k == 50 || k == 80 || k == 110) c.lists_made(false, true, trial * upkeep / 5);
+      c.timed(pairs_faster[static_cast<std::size_t>(kind(c.pass()))]);
+    }
+    EXPECT_NEAR(c.pair_upkeep_per_pass(), 0.0, 1e-15) << "counted again after the choice";
+    EXPECT_EQ(c.kept().pairs, upkeep < 0.1e-3) << upkeep;
+  }
+  // Where lists are made rarely, the same cost a build is little a pass:
+  // a build every 4096 passes without half lists, then a trial.
+  ForcePassChoice c(4);
+  c.lists_made(true, true, trial * 0.2e-3);
+  run_trial(c, 4, pairs_faster);
+  ASSERT_FALSE(c.kept().pairs);
+  for (std::int64_t k = 0; k < ForcePassChoice::kRetry; ++k) {
+    if (k % 4096 == 0) c.lists_made(true, false, 0.0);
+    c.timed(1.0e-3);
+  }
+  c.lists_made(true, true, trial * 0.2e-3);
+  c.begin_due_trial();
+  run_trial(c, 4, pairs_faster);
+  EXPECT_TRUE(c.kept().pairs);
+}
+
 // Lists are built with half lists only while a pass may use them: from the
 // first trial, while pair forces are kept, and from a list build at which a
 // trial is due until the trial has chosen.

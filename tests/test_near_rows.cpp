@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <bit>
+#include <limits>
 #include <string>
 
 #include <omp.h>
@@ -93,9 +94,13 @@ TEST(NearRows, KeepEveryPairWithinTheirSkinInListOrderAndTheBuiltRowsBits) {
 #pragma omp single
           fx = p.fx, fy = p.fy, fz = p.fz;
           keep_near(packed, p, L, near_skin, list, threads);
+          const ThreadShare mine = threads.this_thread();
+          if (pairs) {  // what the built rows' pass left in the pair slots may not stand in for a pair left out
+            const std::size_t slots = list.half_entries(mine) + std::size_t{1};
+            std::fill_n(packed.pair_forces_of_mine(slots), 4 * slots, std::numeric_limits<double>::quiet_NaN());
+          }
           compute_contact_forces(packed, p, list, threads, engine.law(), L, dt, nullptr, pass);
           // Each thread reads its blocks' near entries back as particles.
-          const ThreadShare mine = threads.this_thread();
           const auto& ghosts = threads.ghosts[static_cast<std::size_t>(omp_get_thread_num())];
           for (std::size_t b = mine.first_unit(NeighbourList::kLanes); b < mine.last_unit(NeighbourList::kLanes); ++b)
             for (std::uint32_t l = 0; l < NeighbourList::kLanes; ++l) {
@@ -142,6 +147,16 @@ TEST(NearRows, KeepEveryPairWithinTheirSkinInListOrderAndTheBuiltRowsBits) {
           built_entries += list.block_offset[b + 1] - list.block_offset[b];
         }
         EXPECT_LT(near_entries, built_entries * 3 / 4) << "the force pass's rows did not shrink";
+        if (pairs) {  // and so did the pair forces' half rows
+          std::size_t near_half = 0, built_half = 0;
+          for (std::size_t b = 0; b + 1 < list.half_block_offset.size(); ++b) {
+            ASSERT_LE(list.half_row_begin[b], list.half_block_offset[b]);
+            near_half += list.half_row_end[b] - list.half_row_begin[b];
+            built_half += list.half_block_offset[b + 1] - list.half_block_offset[b];
+          }
+          EXPECT_LT(near_half, built_half * 3 / 4) << "the pair forces' rows did not shrink";
+          EXPECT_GT(near_half, near_entries / 3) << "fewer pairs than half the near entries";
+        }
       }
   }
   use_isa(chosen);
