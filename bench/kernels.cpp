@@ -11,6 +11,7 @@
 #include <omp.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -85,19 +86,22 @@ struct Setup {
 };
 
 // For the kernels called on their own: the particles listed and packed for
-// a team of `threads`, as the engine does for that team.
+// a team of `threads`, as the engine does for that team. With a build
+// thicker than the profile's skin (`thick`, in mean diameters): near rows
+// of the profile's skin filtered from it, as where lists are used up fast.
 struct Listed {
   CellGrid grid;
   NeighbourList list;
   Decomposition shares;
   PackedParticles packed;
-  Listed(Setup& s, int threads) {
-    const double L = s.st.box_length(s.engine.dt());
+  Listed(Setup& s, int threads, double thick = 0) {
+    const double L = s.st.box_length(s.engine.dt()), d = s.profile.scene.mean_diameter;
+    const double skin = s.profile.numerics.skin * d;
 #pragma omp parallel num_threads(threads)
     {
-      rebuild_neighbours(s.st.particles, L, s.profile.numerics.skin * s.profile.scene.mean_diameter, grid, list,
-                         shares, true);
+      rebuild_neighbours(s.st.particles, L, std::max(skin, thick * d), grid, list, shares, true);
       packed.resize(s.st.particles, shares, 0);
+      if (thick * d > skin) keep_near(packed, s.st.particles, L, skin, list, shares);
     }
   }
 };
@@ -148,11 +152,11 @@ void BM_NeighbourListBuildHalfLists(benchmark::State& state) { neighbour_list_bu
 // The force pass, without and with prefetching the rows ahead, and with
 // pair forces where the path has them (the engine measures which pays,
 // src/force_pass_choice.hpp).
-void contact_forces(benchmark::State& state, ForcePass pass) {
+void contact_forces(benchmark::State& state, ForcePass pass, double thick = 0) {
   Setup s(state.range(0));
   const double L = s.st.box_length(s.engine.dt());
   const int threads = static_cast<int>(state.range(1));
-  Listed l(s, threads);
+  Listed l(s, threads, thick);
   for (auto _ : state) {
 #pragma omp parallel num_threads(threads)
     {
@@ -162,6 +166,13 @@ void contact_forces(benchmark::State& state, ForcePass pass) {
     }
   }
   per_particle(state, s.st.particles.size());
+  // Rows of 8 lanes the pass runs over (with the CPU's clock: cycles a
+  // row), the pair kernel's where it computes pair forces.
+  const auto& begin = pass.pairs ? l.list.half_row_begin : l.list.block_offset;
+  const auto& end = pass.pairs ? l.list.half_row_end : l.list.row_end;
+  std::size_t rows = 0;
+  for (std::size_t b = 0; b + 1 < begin.size(); ++b) rows += (end[b] - begin[b]) / NeighbourList::kLanes;
+  state.counters["rows/particle"] = static_cast<double>(rows) / static_cast<double>(s.st.particles.size());
 }
 void BM_ContactForces(benchmark::State& state) { contact_forces(state, {}); }
 void BM_ContactForcesPrefetching(benchmark::State& state) { contact_forces(state, {.prefetch = true}); }
@@ -169,6 +180,9 @@ void BM_ContactForcesPairs(benchmark::State& state) { contact_forces(state, {.pa
 void BM_ContactForcesPairsPrefetching(benchmark::State& state) {
   contact_forces(state, {.prefetch = true, .pairs = true});
 }
+// Near rows of the profile's skin from a build of 0.4 diameters.
+void BM_ContactForcesNearRows(benchmark::State& state) { contact_forces(state, {}, 0.4); }
+void BM_ContactForcesNearRowsPairs(benchmark::State& state) { contact_forces(state, {.pairs = true}, 0.4); }
 
 void BM_Integrate(benchmark::State& state) {
   Setup s(state.range(0));
@@ -256,6 +270,8 @@ BENCHMARK(BM_ContactForces)->Apply(sizes);
 BENCHMARK(BM_ContactForcesPrefetching)->Apply(sizes);
 BENCHMARK(BM_ContactForcesPairs)->Apply(sizes);
 BENCHMARK(BM_ContactForcesPairsPrefetching)->Apply(sizes);
+BENCHMARK(BM_ContactForcesNearRows)->Apply(sizes);
+BENCHMARK(BM_ContactForcesNearRowsPairs)->Apply(sizes);
 BENCHMARK(BM_Integrate)->Apply(sizes);
 BENCHMARK(BM_IntegrateSubnormalRattlers)->Apply(sizes);
 BENCHMARK(BM_Step)->Apply(sizes);
