@@ -94,12 +94,12 @@ struct Listed {
   NeighbourList list;
   Decomposition shares;
   PackedParticles packed;
-  Listed(Setup& s, int threads, double thick = 0) {
+  Listed(Setup& s, int threads, double thick = 0, bool half_lists = true) {
     const double L = s.st.box_length(s.engine.dt()), d = s.profile.scene.mean_diameter;
     const double skin = s.profile.numerics.skin * d;
 #pragma omp parallel num_threads(threads)
     {
-      rebuild_neighbours(s.st.particles, L, std::max(skin, thick * d), grid, list, shares, true);
+      rebuild_neighbours(s.st.particles, L, std::max(skin, thick * d), grid, list, shares, half_lists);
       packed.resize(s.st.particles, shares, 0);
       if (thick * d > skin) keep_near(packed, s.st.particles, L, skin, list, shares);
     }
@@ -183,6 +183,23 @@ void BM_ContactForcesPairsPrefetching(benchmark::State& state) {
 // Near rows of the profile's skin from a build of 0.4 diameters.
 void BM_ContactForcesNearRows(benchmark::State& state) { contact_forces(state, {}, 0.4); }
 void BM_ContactForcesNearRowsPairs(benchmark::State& state) { contact_forces(state, {.pairs = true}, 0.4); }
+
+// A filter of near rows (the profile's skin) from a build of 0.4
+// diameters, with and without what pair forces need.
+void near_row_filter(benchmark::State& state, bool pairs) {
+  Setup s(state.range(0));
+  const double L = s.st.box_length(s.engine.dt());
+  const int threads = static_cast<int>(state.range(1));
+  Listed l(s, threads, 0.4, pairs);
+  const double skin = s.profile.numerics.skin * s.profile.scene.mean_diameter;
+  for (auto _ : state) {
+#pragma omp parallel num_threads(threads)
+    keep_near(l.packed, s.st.particles, L, skin, l.list, l.shares);
+  }
+  per_particle(state, s.st.particles.size());
+}
+void BM_NearRowFilter(benchmark::State& state) { near_row_filter(state, false); }
+void BM_NearRowFilterPairs(benchmark::State& state) { near_row_filter(state, true); }
 
 void BM_Integrate(benchmark::State& state) {
   Setup s(state.range(0));
@@ -272,6 +289,8 @@ BENCHMARK(BM_ContactForcesPairs)->Apply(sizes);
 BENCHMARK(BM_ContactForcesPairsPrefetching)->Apply(sizes);
 BENCHMARK(BM_ContactForcesNearRows)->Apply(sizes);
 BENCHMARK(BM_ContactForcesNearRowsPairs)->Apply(sizes);
+BENCHMARK(BM_NearRowFilter)->Apply(sizes);
+BENCHMARK(BM_NearRowFilterPairs)->Apply(sizes);
 BENCHMARK(BM_Integrate)->Apply(sizes);
 BENCHMARK(BM_IntegrateSubnormalRattlers)->Apply(sizes);
 BENCHMARK(BM_Step)->Apply(sizes);

@@ -126,13 +126,10 @@ double keep_near(const PackedParticles& packed, const Particles& p, double L, do
         const std::uint32_t k = static_cast<std::uint32_t>(b * kLanes + l - lane0);
         at[k] = n, order[k] = k;
         for (std::uint32_t r = 0; r < rows; ++r) {  // written always, kept where near
-          const std::uint32_t e = begin + r * kLanes + l, is_near = (near[r] >> l) & 1u;
+          const std::uint32_t e = begin + r * kLanes + l;
           kept[n] = list.built_sliced[e];
-          if (list.pairs) {
-            kept_slot[n] = list.built_pair_slot[e];
-            named[kept_slot[n] & ~NeighbourList::kPairSign] |= static_cast<std::uint8_t>(is_near);
-          }
-          n += is_near;
+          if (list.pairs) kept_slot[n] = list.built_pair_slot[e];
+          n += (near[r] >> l) & 1u;
         }
         count[k] = n - at[k];
       }
@@ -150,7 +147,11 @@ double keep_near(const PackedParticles& packed, const Particles& p, double L, do
       for (std::uint32_t r = 0; r < rows; ++r) {
         const bool entry = r < count[k];
         list.sliced[out + r * kLanes] = entry ? kept[at[k] + r] : pad;
-        if (list.pairs) list.pair_slot[out + r * kLanes] = entry ? kept_slot[at[k] + r] : zero_slot;
+        if (list.pairs) {  // and the slot it names is named (the padding's, the zero slot, harmlessly)
+          const std::uint32_t slot = entry ? kept_slot[at[k] + r] : zero_slot;
+          list.pair_slot[out + r * kLanes] = slot;
+          named[slot & ~NeighbourList::kPairSign] = 1;
+        }
       }
       if (m % kLanes == 0) list.row_end[b] = list.block_offset[b] + rows * kLanes;
     }

@@ -192,26 +192,37 @@ void slice_full_windows(std::size_t n, NeighbourList& list, ThreadShare mine) {
 // half-list pairs: its own entry's, and for j of its share j's entry of i,
 // found in j's list (a dozen entries: a scan beat a binary search by id).
 // Every entry of sliced is then written once, by the thread that owns it;
-// the padding keeps the zero slot.
+// the padding keeps the zero slot. The share's half entries are first
+// compacted, each with its place in its full list, without a branch on
+// which pairs they are (half of them, at random), and the scan has no
+// branch a step: with branches the phase took 5.9 ms at N = 27000 on one
+// Zen 5 thread, without them 3.3 (bench/README.md, step 26).
 void slice_pairs(std::size_t n, NeighbourList& list, ThreadShare mine) {
   constexpr std::uint32_t kLanes = NeighbourList::kLanes;
   // i's half list: the j > i of its share, and all its ghosts (whose owner
   // computes the same pair for j: a thread reads only the pair forces it
   // wrote; neighbours.hpp)
-  const auto in_half = [&](std::size_t i, std::uint32_t j) { return j > i || j < mine.begin; };
-  thread_local std::vector<std::uint32_t> half_length;  // of the share's particles
-  half_length.resize(mine.size());
-  for (std::size_t i = mine.begin; i < mine.end; ++i)
-    half_length[i - mine.begin] = static_cast<std::uint32_t>(
-        std::count_if(list.neighbour.begin() + list.offset[i], list.neighbour.begin() + list.offset[i + 1],
-                      [&](std::uint32_t j) { return in_half(i, j); }));
+  const auto in_half = [&](std::size_t i, std::uint32_t j) { return (j > i) | (j < mine.begin); };
+  thread_local std::vector<std::uint32_t> half_start, half_j, half_at;  // the share's, particle by particle
+  half_start.resize(mine.size() + 1);
+  const std::uint32_t share_entries = list.offset[mine.end] - list.offset[mine.begin];
+  half_j.resize(share_entries + 1), half_at.resize(share_entries + 1);  // one to spare: written, not kept
+  std::uint32_t h = 0;
+  for (std::size_t i = mine.begin; i < mine.end; ++i) {
+    half_start[i - mine.begin] = h;
+    for (std::uint32_t e = list.offset[i]; e < list.offset[i + 1]; ++e) {
+      const std::uint32_t j = list.neighbour[e];
+      half_j[h] = j, half_at[h] = e - list.offset[i];
+      h += in_half(i, j);
+    }
+  }
+  half_start[mine.size()] = h;
+  const auto half_of = [&](std::uint32_t i) { return half_start[i - mine.begin]; };
   slice_windows(
-      n, mine, [&](std::uint32_t i) { return half_length[i - mine.begin]; },
+      n, mine, [&](std::uint32_t i) { return half_of(i + 1) - half_of(i); },
       [&](std::uint32_t i, std::uint32_t* out) {
-        std::uint32_t count = 0;
-        for (std::uint32_t e = list.offset[i]; e < list.offset[i + 1]; ++e)
-          if (in_half(i, list.neighbour[e])) out[count++ * kLanes] = list.neighbour[e];
-        return count;
+        for (std::uint32_t k = half_of(i); k < half_of(i + 1); ++k) out[(k - half_of(i)) * kLanes] = half_j[k];
+        return half_of(i + 1) - half_of(i);
       },
       list.half_lane_particle, list.half_block_offset, list.half_sliced, list.half_lane_of);
 #pragma omp single
@@ -222,18 +233,18 @@ void slice_pairs(std::size_t n, NeighbourList& list, ThreadShare mine) {
   const auto entry = [&](const std::vector<std::uint32_t>& block_offset, std::uint32_t lane, std::uint32_t row) {
     return block_offset[lane / kLanes] + row * kLanes + lane % kLanes;
   };
-  for (std::size_t i = mine.begin; i < mine.end; ++i) {
-    std::uint32_t half_row = 0;
-    for (std::uint32_t e = list.offset[i]; e < list.offset[i + 1]; ++e) {
-      const std::uint32_t j = list.neighbour[e];
-      if (!in_half(i, j)) continue;
-      const std::uint32_t slot = entry(list.half_block_offset, list.half_lane_of[i], half_row++) - first_slot;
-      list.pair_slot[entry(list.block_offset, list.lane_of[i], e - list.offset[i])] = slot;
+  for (auto i = static_cast<std::uint32_t>(mine.begin); i < mine.end; ++i) {
+    const std::uint32_t half_lane = list.half_lane_of[i], lane = list.lane_of[i];
+    for (std::uint32_t k = half_of(i); k < half_of(i + 1); ++k) {
+      const std::uint32_t slot = entry(list.half_block_offset, half_lane, k - half_of(i)) - first_slot;
+      list.pair_slot[entry(list.block_offset, lane, half_at[k])] = slot;
+      const std::uint32_t j = half_j[k];
       if (j < mine.begin || j >= mine.end) continue;  // a ghost: its owner has its own slot for the pair
       const std::uint32_t* begin = list.neighbour.data() + list.offset[j];
-      const std::uint32_t* at = std::find(begin, begin + (list.offset[j + 1] - list.offset[j]), i);
-      list.pair_slot[entry(list.block_offset, list.lane_of[j], static_cast<std::uint32_t>(at - begin))] =
-          slot | NeighbourList::kPairSign;
+      const std::uint32_t length = list.offset[j + 1] - list.offset[j];
+      std::uint32_t at = 0;  // where i is in j's list, without a branch a step
+      for (std::uint32_t r = 0; r < length; ++r) at = begin[r] == i ? r : at;
+      list.pair_slot[entry(list.block_offset, list.lane_of[j], at)] = slot | NeighbourList::kPairSign;
     }
   }
 }

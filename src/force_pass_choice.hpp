@@ -18,8 +18,8 @@
 // thread lost its core in. No bit depends on the choice, and each thread
 // chooses for itself: a thread reads only the pair forces it wrote.
 //
-// Pair forces need half lists, which make a list build up to twice as
-// dear, and their near rows, which make a filter dearer (bench/README.md,
+// Pair forces need half lists, which make a list build 1.4-1.7x as dear,
+// and their near rows, which make a filter 1.8x as dear (bench/README.md,
 // "Half lists only where a pass may use them", step 26): a list
 // is built with them only while some
 // thread may run a pass with pair forces (may_use_pairs). So a trial due
