@@ -40,7 +40,8 @@ void keep_named_pairs(NeighbourList& list, ThreadShare mine, const std::uint8_t*
   std::uint32_t out = first_slot;  // where the next block's rows begin
   for (std::size_t w = mine.first_unit(kWindow); w < mine.last_unit(kWindow); ++w) {
     const std::size_t lane0 = w * kWindow;
-    const auto lanes = static_cast<std::uint32_t>(std::min<std::size_t>(kWindow, list.half_lane_particle.size() - lane0));
+    const auto lanes =
+        static_cast<std::uint32_t>(std::min<std::size_t>(kWindow, list.half_lane_particle.size() - lane0));
     const std::size_t first_block = lane0 / kLanes, end_block = (lane0 + lanes + kLanes - 1) / kLanes;
     named_entries.resize(list.half_block_offset[end_block] - list.half_block_offset[first_block]);
     std::uint32_t n = 0;

@@ -12,10 +12,10 @@
 // Where the lines lie depends on the host's caches and the thread's share,
 // so each thread measures instead of guessing. It cycles through the kinds
 // of pass for kTrial passes of each, keeps the one whose median time was
-// shortest (a pair kind's with its lists' upkeep, below), and tries again every kRetry passes, since the shares, the
-// lists and the machine's load change in a run. Taking the kinds in turn
-// compares them under the same conditions; medians ignore a pass the
-// thread lost its core in. No bit depends on the choice, and each thread
+// shortest (a pair kind's with its lists' upkeep, below), and tries again
+// every kRetry passes, since the shares, the lists and the machine's load
+// change in a run. Taking the kinds in turn compares them under the same
+// conditions; medians ignore a pass the thread lost its core in. No bit depends on the choice, and each thread
 // chooses for itself: a thread reads only the pair forces it wrote.
 //
 // Pair forces need half lists, which make a list build 1.4-1.7x as dear,
