@@ -76,6 +76,14 @@ namespace {
 // A prefetch changes no value.
 constexpr std::uint32_t kPrefetchRows = 8;
 
+// The record offset (in doubles, as a sliced entry: NeighbourList) of the
+// particle in lane l of a block whose lanes are lane[0 .. kLanes), of the
+// calling thread's share from share_begin; a spare lane takes lane 0's.
+inline std::uint32_t lane_record(const std::uint32_t* lane, std::uint32_t l, std::size_t share_begin) {
+  const std::uint32_t i = lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0];
+  return static_cast<std::uint32_t>(Record::kFields * (i - share_begin));
+}
+
 inline void prefetch_rows(const double* records, const std::uint32_t* sliced, std::uint32_t e, std::uint32_t rows,
                           std::uint32_t until) {
   const std::uint32_t from = e + kPrefetchRows * NeighbourList::kLanes, to = from + rows * NeighbourList::kLanes;

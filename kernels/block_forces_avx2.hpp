@@ -73,9 +73,7 @@ inline void add_rows(const __m256d own[2][8], const LaneConstants<Avx2>& c, cons
 inline void load_own(const double* records, const std::uint32_t* lane, std::size_t share_begin,
                      __m256d fields[2][8]) {
   std::uint32_t own[kLanes];  // record offsets
-  for (std::uint32_t l = 0; l < kLanes; ++l)
-    own[l] = static_cast<std::uint32_t>(
-        Record::kFields * ((lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0]) - share_begin));
+  for (std::uint32_t l = 0; l < kLanes; ++l) own[l] = lane_record(lane, l, share_begin);
   load_fields(records, own, fields[0]);
   load_fields(records, own + kLanes / 2, fields[1]);
 }

@@ -75,9 +75,7 @@ inline LaneConstants<Avx512> lane_constants(const ForceConstants& constants) {
 // particles), spare lanes copying lane 0.
 inline void load_own(const double* records, const std::uint32_t* lane, std::size_t share_begin, __m512d fields[8]) {
   std::uint32_t own[kLanes];  // record offsets
-  for (std::uint32_t l = 0; l < kLanes; ++l)
-    own[l] = static_cast<std::uint32_t>(
-        Record::kFields * ((lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0]) - share_begin));
+  for (std::uint32_t l = 0; l < kLanes; ++l) own[l] = lane_record(lane, l, share_begin);
   load_fields(records, own, fields);
 }
 

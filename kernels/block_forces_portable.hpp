@@ -23,10 +23,8 @@ void law_over_rows(const double* records, const std::uint32_t* lane, std::size_t
                    std::uint32_t prefetch_until, Terms terms) {
   alignas(64) double tx[2 * kLanes], ty[2 * kLanes], tz[2 * kLanes];
   alignas(64) double own[Record::kFields][2 * kLanes];  // the lanes' fields, twice over for two rows
-  for (std::uint32_t l = 0; l < 2 * kLanes; ++l) {
-    const std::uint32_t i = lane[l % kLanes] != NeighbourList::kNoParticle ? lane[l % kLanes] : lane[0];
-    for (int f = 0; f < Record::kFields; ++f) own[f][l] = records[Record::kFields * (i - share_begin) + f];
-  }
+  for (std::uint32_t l = 0; l < 2 * kLanes; ++l)
+    for (int f = 0; f < Record::kFields; ++f) own[f][l] = records[lane_record(lane, l % kLanes, share_begin) + f];
   const double* __restrict r = records;
   const std::uint32_t* __restrict js = sliced;
   const auto rows_at = [&](std::uint32_t e, std::uint32_t rows) {
@@ -109,8 +107,7 @@ void block_parts(const double* records, const NeighbourList& list, std::size_t b
   const std::uint32_t* lane = list.built_lane_particle.data() + b * kLanes;
   const std::uint32_t begin = list.block_offset[b], end = list.block_offset[b + 1];
   for (std::uint32_t l = 0; l < kLanes; ++l) {
-    const std::uint32_t own = lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0];
-    const double* i = records + std::size_t{Record::kFields} * (own - share_begin);
+    const double* i = records + lane_record(lane, l, share_begin);
     for (std::uint32_t e = begin + l; e < end; e += kLanes) {
       const double* j = records + list.built_sliced[e];
       const PairContact pc = pair_contact(i[Record::sx], i[Record::sy], i[Record::sz], i[Record::dsx], i[Record::dsy],

@@ -5,6 +5,7 @@
 // vectorises for the ISA.
 #include <cstdint>
 
+#include "kernels/block_forces.hpp"
 #include "kernels/neighbours.hpp"
 
 namespace jamdem::JAMDEM_ISA_NS {
@@ -29,9 +30,7 @@ void near_masks(const double* records, const NeighbourList& list, std::size_t b,
   __m512d own[8];
   load_own(records, lane, share_begin, own);
   alignas(32) std::uint32_t self[kLanes];
-  for (std::uint32_t l = 0; l < kLanes; ++l)
-    self[l] = static_cast<std::uint32_t>(
-        Record::kFields * ((lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0]) - share_begin));
+  for (std::uint32_t l = 0; l < kLanes; ++l) self[l] = lane_record(lane, l, share_begin);
   const __m256i selves = _mm256_load_si256(reinterpret_cast<const __m256i*>(self));
   const __m512d half = _mm512_set1_pd(0.5), box = _mm512_set1_pd(L), widen = _mm512_set1_pd(1 + 1e-6);
   const __m512d own_reach = _mm512_add_pd(_mm512_mul_pd(half, own[Record::diameter]), _mm512_set1_pd(near_skin));
@@ -56,13 +55,12 @@ void near_masks(const double* records, const NeighbourList& list, std::size_t b,
 #else
 void near_masks(const double* records, const NeighbourList& list, std::size_t b, std::size_t share_begin, double L,
                 double near_skin, std::uint8_t* near) {
-  constexpr std::uint32_t kLanes = NeighbourList::kLanes, F = Record::kFields;
+  constexpr std::uint32_t kLanes = NeighbourList::kLanes;
   const std::uint32_t* lane = list.built_lane_particle.data() + b * kLanes;
   alignas(64) double sx[kLanes], sy[kLanes], sz[kLanes], reach[kLanes];
   alignas(32) std::uint32_t self[kLanes];  // record offsets; spare lanes copy lane 0, whose entries they hold
   for (std::uint32_t l = 0; l < kLanes; ++l) {
-    self[l] =
-        static_cast<std::uint32_t>(F * ((lane[l] != NeighbourList::kNoParticle ? lane[l] : lane[0]) - share_begin));
+    self[l] = lane_record(lane, l, share_begin);
     const double* own = records + self[l];
     sx[l] = own[Record::sx], sy[l] = own[Record::sy], sz[l] = own[Record::sz];
     reach[l] = 0.5 * own[Record::diameter] + near_skin;
